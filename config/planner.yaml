@@ -1,0 +1,31 @@
+# Parameters of the planner node (node name: planner). Every one is declared with a range by
+# arm_traj_planner/config.py; an out-of-range value is refused at start-up and at runtime.
+# Units: m, rad, s. Joint order: X, Y, Z (prismatic), Q (revolute).
+planner:
+  ros__parameters:
+    joint_names: [joint_x, joint_y, joint_z, joint_q]
+    position_min: [0.0, 0.0, 0.0, -3.141592653589793]
+    position_max: [0.6, 0.6, 0.3, 3.141592653589793]
+    max_velocity: [0.5, 0.5, 0.5, 3.0]
+    max_acceleration: [2.0, 2.0, 2.0, 10.0]
+    max_jerk: [20.0, 20.0, 20.0, 100.0]
+    max_duration: 3.0            # s: the time budget of a request that gives 0 (paper: 3 s)
+    motion: joint
+    profile: scurve
+    optimizer: rtppso
+    fitness: model
+    objective: peak_accel_normalized
+    sample_rate_hz: 100.0
+    tool_offset: 0.05            # m from the Q axis to the tool point
+    # The paper's RTPPSO settings (Wu et al. 2024, section 4.1).
+    optimizer_particles: 7
+    optimizer_iterations: 9
+    rtppso_w_min: 0.0
+    rtppso_w_max: 1.0
+    rtppso_alpha: 2.05
+    rtppso_beta: 0.5
+    weight_acceleration: 1.0
+    weight_jerk: 0.1
+    weight_duration: 0.0
+    optimizer_seed_closed_form: true   # start from the closed-form optimum where one exists
+    optimizer_seed_baseline: true      # and from the baseline, so a result is never worse

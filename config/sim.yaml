@@ -1,0 +1,18 @@
+# Parameters of the simulated arm node (node name: sim). Units: m, rad, s, kg, Hz.
+sim:
+  ros__parameters:
+    joint_names: [joint_x, joint_y, joint_z, joint_q]
+    position_min: [0.0, 0.0, 0.0, -3.141592653589793]
+    position_max: [0.6, 0.6, 0.3, 3.141592653589793]
+    initial_positions: [0.1, 0.1, 0.05, 0.0]
+    physics_rate_hz: 1000.0        # physics and servo loop; 240 and 1000 both work
+    real_time_factor: 1.0          # 1 = real time; 0 = as fast as possible (use publish_clock)
+    publish_clock: false           # publish /clock (sim time) for use_sim_time nodes
+    state_publish_rate_hz: 100.0   # /joint_states
+    imu_publish_rate_hz: 250.0     # imu/data and payload/displacement
+    imu_frame_id: tool_imu
+    tool_offset: 0.05              # m from the Q axis to the tool point (and its IMU)
+    payload_mass: 0.05             # kg of liquid on the spring-damper; 0 = no payload
+    payload_frequency_hz: 4.0      # natural frequency of the slosh mode
+    payload_damping_ratio: 0.02
+    model_error: 0.1               # the servo's model believes masses are 10 % heavier
