@@ -1,0 +1,135 @@
+"""Command line: plan a move with the core alone, no ROS.
+
+    python -m arm_traj_planner plan --start 0.1 0.1 0.05 0 --goal 0.4 0.3 0.15 1.5708 --json
+
+Prints one JSON object (the service response's fields plus joint_names, time and the sampled
+positions, velocities and accelerations, one row per sample), or a readable table without
+--json. Errors exit non-zero with a JSON object holding error_code and message.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from . import config as cfg
+from .planner import PlanningError, PlanRequest, PlanResult, ResultCode, plan
+from .report import summary_table
+
+
+def _json_number(value: float) -> float | str:
+    # JSON has no inf/NaN; a trapezoid's peak jerk is infinite, so spell it out.
+    return (
+        value if math.isfinite(value) else ("inf" if value > 0 else "-inf" if value < 0 else "nan")
+    )
+
+
+def result_to_dict(result: PlanResult) -> dict[str, Any]:
+    """The response's fields plus the sampled trajectory, as JSON-ready values."""
+    samples = result.samples
+    return {
+        "error_code": int(ResultCode.SUCCESS),
+        "message": result.message,
+        "joint_names": list(result.trajectory.joint_names),
+        "duration": result.duration,
+        "peak_velocity": [_json_number(v) for v in result.peak_velocity],
+        "peak_acceleration": [_json_number(v) for v in result.peak_acceleration],
+        "peak_jerk": [_json_number(v) for v in result.peak_jerk],
+        "fitness": _json_number(result.fitness),
+        "baseline_fitness": _json_number(result.baseline_fitness),
+        "fitness_history": [_json_number(v) for v in result.fitness_history],
+        "evaluations": result.evaluations,
+        "planning_time": result.planning_time,
+        "motion": result.motion,
+        "profile": result.profile,
+        "optimizer": result.optimizer,
+        "objective": result.objective,
+        "fitness_source": result.fitness_source,
+        "time": samples.time.tolist(),
+        "positions": samples.positions.tolist(),
+        "velocities": samples.velocities.tolist(),
+        "accelerations": samples.accelerations.tolist(),
+    }
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m arm_traj_planner", description=__doc__.split("\n")[0]
+    )
+    commands = parser.add_subparsers(dest="command", required=True)
+    plan_parser = commands.add_parser("plan", help="plan one move and print it")
+    plan_parser.add_argument("--motion", default="", help="joint, line or arc (default: config)")
+    plan_parser.add_argument(
+        "--start", nargs=4, type=float, required=True, metavar=("X", "Y", "Z", "Q")
+    )
+    plan_parser.add_argument(
+        "--goal", nargs=4, type=float, required=True, metavar=("X", "Y", "Z", "Q")
+    )
+    plan_parser.add_argument("--via", nargs=3, type=float, default=(), metavar=("X", "Y", "Z"))
+    plan_parser.add_argument("--max-duration", type=float, default=0.0, help="s; 0 = config")
+    plan_parser.add_argument("--profile", default="", help="scurve, trapezoid or cycloidal")
+    plan_parser.add_argument("--optimizer", default="", help="rtppso, pso, ga, analytic, none")
+    plan_parser.add_argument("--objective", default="", help="objective name (default: config)")
+    plan_parser.add_argument("--seed", type=int, default=0, help="0 = nondeterministic")
+    plan_parser.add_argument(
+        "--config", default=None, help="planner YAML (default: config/planner.yaml)"
+    )
+    plan_parser.add_argument("--json", action="store_true", help="print one JSON object")
+    return parser
+
+
+def _fail(code: ResultCode, message: str, as_json: bool) -> int:
+    if as_json:
+        print(json.dumps({"error_code": int(code), "error": code.name, "message": message}))
+    else:
+        print(f"error {code.name}: {message}", file=sys.stderr)
+    return 2
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    arguments = build_parser().parse_args(argv)
+    try:
+        config_path = arguments.config or cfg.default_config_dir() / "planner.yaml"
+        config = cfg.build_config(cfg.load_yaml_parameters(config_path))
+    except (OSError, cfg.ConfigError) as error:
+        return _fail(ResultCode.INVALID_REQUEST, f"configuration: {error}", arguments.json)
+    request = PlanRequest(
+        motion=arguments.motion,
+        start=arguments.start,
+        goal=arguments.goal,
+        via=arguments.via,
+        max_duration=arguments.max_duration,
+        profile=arguments.profile,
+        optimizer=arguments.optimizer,
+        objective=arguments.objective,
+        seed=arguments.seed,
+    )
+    try:
+        result = plan(request, config)
+    except PlanningError as error:
+        return _fail(error.code, error.message, arguments.json)
+    except Exception as error:
+        return _fail(ResultCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}", arguments.json)
+    if arguments.json:
+        print(json.dumps(result_to_dict(result)))
+    else:
+        print(
+            summary_table(
+                result.trajectory.joint_names,
+                result.duration,
+                result.peak_velocity,
+                result.peak_acceleration,
+                result.peak_jerk,
+                (config.max_velocity, config.max_acceleration, config.max_jerk),
+            )
+        )
+        print(
+            f"fitness {result.fitness:.6g} ({result.objective}), "
+            f"baseline {result.baseline_fitness:.6g}, "
+            f"{result.evaluations} evaluations, {1000 * result.planning_time:.1f} ms"
+        )
+    return 0

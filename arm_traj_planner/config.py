@@ -1,0 +1,324 @@
+"""The planner's parameters: one table, used by the ROS node (declared with descriptors and
+ranges), the CLI (read from the same YAML file) and the benches.
+
+No rclpy here. Each parameter is a :class:`ParameterSpec`; :func:`build_config` turns a mapping
+of parameter values into a validated, immutable :class:`PlannerConfig`, or raises
+:class:`ConfigError` naming the parameter. The node calls it at start-up and from its
+parameter callback, so an out-of-range or inconsistent value is refused and the old one stays.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+JOINT_COUNT = 4
+
+MOTIONS = ("joint", "line", "arc")
+PROFILES = ("scurve", "trapezoid", "cycloidal")
+OPTIMIZERS = ("rtppso", "rtppso_literal", "pso", "ga", "analytic", "none")
+FITNESSES = ("model", "sim")
+OBJECTIVES = ("peak_accel_normalized", "peak_accel", "peak_jerk", "duration", "weighted")
+
+
+class ConfigError(ValueError):
+    """A parameter value is out of range, of the wrong type or inconsistent with another."""
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One declared parameter: its name, default, meaning and allowed values.
+
+    ``low``/``high`` bound numbers (and every element of a number list); ``choices`` bound
+    strings; ``length`` fixes a list's length.
+    """
+
+    name: str
+    default: Any
+    description: str
+    low: float | None = None
+    high: float | None = None
+    choices: tuple[str, ...] | None = None
+    length: int | None = None
+
+    def check(self, value: Any) -> Any:
+        """Return ``value`` converted to the parameter's type, or raise ConfigError."""
+        default = self.default
+        if isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise ConfigError(f"parameter '{self.name}' must be a bool, got {value!r}")
+            return value
+        if isinstance(default, int):
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ConfigError(f"parameter '{self.name}' must be an integer, got {value!r}")
+            self._check_range(float(value))
+            return value
+        if isinstance(default, float):
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ConfigError(f"parameter '{self.name}' must be a number, got {value!r}")
+            self._check_range(float(value))
+            return float(value)
+        if isinstance(default, str):
+            if not isinstance(value, str):
+                raise ConfigError(f"parameter '{self.name}' must be a string, got {value!r}")
+            if self.choices is not None and value not in self.choices:
+                raise ConfigError(
+                    f"parameter '{self.name}' is '{value}'; "
+                    f"expected one of {', '.join(self.choices)}"
+                )
+            return value
+        if isinstance(default, tuple):
+            if isinstance(value, str | bytes) or not isinstance(value, Sequence):
+                raise ConfigError(f"parameter '{self.name}' must be a list, got {value!r}")
+            if self.length is not None and len(value) != self.length:
+                raise ConfigError(
+                    f"parameter '{self.name}' needs {self.length} values, got {len(value)}"
+                )
+            if default and isinstance(default[0], str):
+                if not all(isinstance(item, str) and item for item in value):
+                    raise ConfigError(f"parameter '{self.name}' must list non-empty strings")
+                return tuple(value)
+            items = []
+            for item in value:
+                if isinstance(item, bool) or not isinstance(item, int | float):
+                    raise ConfigError(f"parameter '{self.name}' must list numbers, got {item!r}")
+                self._check_range(float(item))
+                items.append(float(item))
+            return tuple(items)
+        raise ConfigError(f"parameter '{self.name}' has an unsupported type")  # pragma: no cover
+
+    def _check_range(self, number: float) -> None:
+        if not math.isfinite(number):
+            raise ConfigError(f"parameter '{self.name}' must be finite, got {number}")
+        if self.low is not None and number < self.low:
+            raise ConfigError(f"parameter '{self.name}' = {number} is below its minimum {self.low}")
+        if self.high is not None and number > self.high:
+            raise ConfigError(
+                f"parameter '{self.name}' = {number} is above its maximum {self.high}"
+            )
+
+
+PI = math.pi
+
+PARAMETERS: tuple[ParameterSpec, ...] = (
+    ParameterSpec(
+        "joint_names",
+        ("joint_x", "joint_y", "joint_z", "joint_q"),
+        "Joint names of the X, Y, Z (prismatic) and Q (revolute) axes, in that order.",
+        length=JOINT_COUNT,
+    ),
+    ParameterSpec(
+        "position_min",
+        (0.0, 0.0, 0.0, -PI),
+        "Lower position limits (m, m, m, rad).",
+        low=-100.0,
+        high=100.0,
+        length=JOINT_COUNT,
+    ),
+    ParameterSpec(
+        "position_max",
+        (0.6, 0.6, 0.3, PI),
+        "Upper position limits (m, m, m, rad).",
+        low=-100.0,
+        high=100.0,
+        length=JOINT_COUNT,
+    ),
+    ParameterSpec(
+        "max_velocity",
+        (0.5, 0.5, 0.5, 3.0),
+        "Velocity limits (m/s, rad/s).",
+        low=1e-6,
+        high=1e3,
+        length=JOINT_COUNT,
+    ),
+    ParameterSpec(
+        "max_acceleration",
+        (2.0, 2.0, 2.0, 10.0),
+        "Acceleration limits (m/s^2, rad/s^2).",
+        low=1e-6,
+        high=1e5,
+        length=JOINT_COUNT,
+    ),
+    ParameterSpec(
+        "max_jerk",
+        (20.0, 20.0, 20.0, 100.0),
+        "Jerk limits (m/s^3, rad/s^3).",
+        low=1e-6,
+        high=1e7,
+        length=JOINT_COUNT,
+    ),
+    ParameterSpec(
+        "max_duration",
+        3.0,
+        "Time budget of a move (s) when a request gives 0; every move ends within it.",
+        low=1e-3,
+        high=3600.0,
+    ),
+    ParameterSpec("motion", "joint", "Default motion.", choices=MOTIONS),
+    ParameterSpec("profile", "scurve", "Default velocity profile.", choices=PROFILES),
+    ParameterSpec(
+        "optimizer", "rtppso", "Default optimiser of the profile parameters.", choices=OPTIMIZERS
+    ),
+    ParameterSpec("fitness", "model", "Default fitness source.", choices=FITNESSES),
+    ParameterSpec("objective", "peak_accel_normalized", "Default objective.", choices=OBJECTIVES),
+    ParameterSpec(
+        "sample_rate_hz",
+        100.0,
+        "Rate of the published trajectory points (Hz).",
+        low=1.0,
+        high=10000.0,
+    ),
+    ParameterSpec(
+        "tool_offset",
+        0.05,
+        "Distance of the tool point from the Q axis (m), for Cartesian moves.",
+        low=0.0,
+        high=1.0,
+    ),
+    ParameterSpec(
+        "optimizer_particles", 7, "Swarm or population size (paper: 7).", low=2, high=1000
+    ),
+    ParameterSpec(
+        "optimizer_iterations", 9, "Iterations or generations (paper: 9).", low=1, high=10000
+    ),
+    ParameterSpec(
+        "rtppso_w_min", 0.0, "RTPPSO least inertia weight (paper: 0).", low=0.0, high=2.0
+    ),
+    ParameterSpec(
+        "rtppso_w_max", 1.0, "RTPPSO largest inertia weight (paper: 1).", low=0.0, high=2.0
+    ),
+    ParameterSpec(
+        "rtppso_alpha",
+        2.05,
+        "RTPPSO adaptive-coefficient gain a (paper: 2.05).",
+        low=0.0,
+        high=10.0,
+    ),
+    ParameterSpec(
+        "rtppso_beta", 0.5, "RTPPSO adaptive-coefficient offset b (paper: 0.5).", low=0.0, high=10.0
+    ),
+    ParameterSpec(
+        "optimizer_seed_closed_form",
+        True,
+        "Start the swarm from the closed-form optimum where one exists.",
+    ),
+    ParameterSpec(
+        "optimizer_seed_baseline",
+        True,
+        "Start the swarm from the baseline too (so the result is never worse).",
+    ),
+    ParameterSpec(
+        "weight_acceleration",
+        1.0,
+        "Weight of normalised peak |a| in 'weighted'.",
+        low=0.0,
+        high=1e6,
+    ),
+    ParameterSpec(
+        "weight_jerk", 0.1, "Weight of normalised peak |j| in 'weighted'.", low=0.0, high=1e6
+    ),
+    ParameterSpec(
+        "weight_duration",
+        0.0,
+        "Weight of duration / max_duration in 'weighted'.",
+        low=0.0,
+        high=1e6,
+    ),
+)
+
+PARAMETER_BY_NAME: dict[str, ParameterSpec] = {spec.name: spec for spec in PARAMETERS}
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Validated planner settings. Units: m, rad, s. Arrays are in joint order X, Y, Z, Q."""
+
+    joint_names: tuple[str, ...] = PARAMETER_BY_NAME["joint_names"].default
+    position_min: tuple[float, ...] = PARAMETER_BY_NAME["position_min"].default
+    position_max: tuple[float, ...] = PARAMETER_BY_NAME["position_max"].default
+    max_velocity: tuple[float, ...] = PARAMETER_BY_NAME["max_velocity"].default
+    max_acceleration: tuple[float, ...] = PARAMETER_BY_NAME["max_acceleration"].default
+    max_jerk: tuple[float, ...] = PARAMETER_BY_NAME["max_jerk"].default
+    max_duration: float = 3.0
+    motion: str = "joint"
+    profile: str = "scurve"
+    optimizer: str = "rtppso"
+    fitness: str = "model"
+    objective: str = "peak_accel_normalized"
+    sample_rate_hz: float = 100.0
+    tool_offset: float = 0.05
+    optimizer_particles: int = 7
+    optimizer_iterations: int = 9
+    rtppso_w_min: float = 0.0
+    rtppso_w_max: float = 1.0
+    rtppso_alpha: float = 2.05
+    rtppso_beta: float = 0.5
+    weight_acceleration: float = 1.0
+    weight_jerk: float = 0.1
+    weight_duration: float = 0.0
+    optimizer_seed_closed_form: bool = True
+    optimizer_seed_baseline: bool = True
+
+    def values(self) -> dict[str, Any]:
+        """The parameter values as a plain mapping (the inverse of :func:`build_config`)."""
+        return {spec.name: getattr(self, spec.name) for spec in PARAMETERS}
+
+
+def build_config(values: Mapping[str, Any] | None = None) -> PlannerConfig:
+    """Validate ``values`` (parameter name -> value; missing ones take their defaults).
+
+    Raises ConfigError naming the first bad parameter: unknown names, wrong types, values
+    out of range, and inconsistent sets (position_min >= position_max, w_min > w_max).
+    """
+    values = dict(values or {})
+    unknown = sorted(set(values) - set(PARAMETER_BY_NAME))
+    if unknown:
+        raise ConfigError(f"unknown parameter(s): {', '.join(unknown)}")
+    checked = {
+        spec.name: spec.check(values[spec.name]) if spec.name in values else spec.default
+        for spec in PARAMETERS
+    }
+    for axis, (low, high) in enumerate(
+        zip(checked["position_min"], checked["position_max"], strict=True)
+    ):
+        if not low < high:
+            raise ConfigError(
+                f"position_min[{axis}] = {low} must be below position_max[{axis}] = {high}"
+            )
+    if len(set(checked["joint_names"])) != JOINT_COUNT:
+        raise ConfigError("parameter 'joint_names' must name four different joints")
+    if checked["rtppso_w_min"] > checked["rtppso_w_max"]:
+        raise ConfigError(
+            f"rtppso_w_min = {checked['rtppso_w_min']} must not exceed "
+            f"rtppso_w_max = {checked['rtppso_w_max']}"
+        )
+    return PlannerConfig(**checked)
+
+
+def load_yaml_parameters(path: str | Path, node_name: str = "planner") -> dict[str, Any]:
+    """Read the ``<node_name>: ros__parameters:`` block of a ROS 2 YAML parameter file."""
+    import yaml  # local: only the CLI and benches read YAML; the node gets parameters from rcl
+
+    with open(path, encoding="utf-8") as stream:
+        document = yaml.safe_load(stream) or {}
+    for key in (node_name, "/" + node_name, "/**"):
+        block = document.get(key)
+        if isinstance(block, Mapping) and isinstance(block.get("ros__parameters"), Mapping):
+            return dict(block["ros__parameters"])
+    raise ConfigError(f"{path}: no '{node_name}: ros__parameters:' block")
+
+
+def default_config_dir() -> Path:
+    """The installed share/arm_traj_planner/config if there is one, else the source tree's."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        installed = Path(get_package_share_directory("arm_traj_planner")) / "config"
+        if installed.is_dir():
+            return installed
+    except Exception:
+        pass
+    return Path(__file__).resolve().parent.parent / "config"

@@ -1,0 +1,268 @@
+"""Move families: the decision space an optimiser searches for one move.
+
+A family maps a decision vector ``x`` in a box (``bounds``) to a trajectory, by construction
+always well-formed: phase ordering such as t1 <= t2 is encoded, not rejected. Per axis, in
+normalised time (fractions of the duration T):
+
+- ``scurve`` (7-segment double-S, Eq. 12-14): ``(u_accel, u_cruise, jerk_share)``:
+  accel_fraction = u_accel, decel_fraction = (1 - u_accel)(1 - u_cruise), so the acceleration
+  phase ends at t1 = u_accel T and the cruise ends at t2 = t1 + u_cruise (T - t1) <= T; the
+  jerk ramps take ``jerk_share`` of each phase (1 = no constant-acceleration segment, the 5- and
+  4-segment forms).
+- ``trapezoid`` (Eq. 11): ``(u_accel, u_cruise)``, no jerk ramps.
+- ``cycloidal`` (Eq. 20-26): ``(u_accel, u_cruise)`` -> the paper's (t1, t2).
+
+With ``variable_duration`` one more variable u_T picks T = T_min + u_T (max_duration - T_min),
+for objectives that reward time (Table 2).
+
+Every axis shares T, so all axes start and end together (synchronised).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .objectives import Limits
+from .profiles import AxisLimits, Cycloidal, DoubleS, InfeasibleError, Profile1D, shortest_duration
+from .trajectory import JointSpaceTrajectory
+
+# The hand-tuned "trial-and-error" profile the paper starts from, and our baseline: the
+# classic one-third rule (accelerate, cruise, decelerate for a third of the time each), with
+# jerk ramps taking half of each acceleration phase for the S-curve.
+BASELINE_ACCEL_FRACTION = 1.0 / 3.0
+BASELINE_CRUISE_SHARE = 0.5  # of what is left after the acceleration phase: t2 = 2T/3
+BASELINE_JERK_SHARE = 0.5
+
+# Box of each normalised variable. The margins keep every phase a little longer than zero, so
+# a decoded profile is never degenerate by accident.
+U_ACCEL_BOUNDS = (0.01, 0.99)
+U_CRUISE_BOUNDS = (0.0, 0.98)
+JERK_SHARE_BOUNDS = (0.0, 1.0)
+
+PARAMETERS_PER_AXIS = {"scurve": 3, "trapezoid": 2, "cycloidal": 2}
+
+# Objectives with a closed-form optimum per profile (analytic_x); see analytic_x.
+ANALYTIC_OBJECTIVES = {
+    "scurve": ("peak_accel_normalized", "peak_accel", "peak_jerk", "duration"),
+    "trapezoid": ("peak_accel_normalized", "peak_accel", "duration"),
+    "cycloidal": ("peak_accel_normalized", "peak_accel"),
+}
+
+
+def _limit_ratio(profile: Profile1D, limits: AxisLimits, with_jerk: bool) -> float:
+    ratios = [
+        profile.peak_velocity / limits.v_max,
+        profile.peak_acceleration / limits.a_max,
+    ]
+    if with_jerk and math.isfinite(limits.j_max):
+        ratios.append(profile.peak_jerk / limits.j_max)
+    return max(ratios)
+
+
+@dataclass(frozen=True)
+class JointMoveFamily:
+    """All synchronised joint-space moves from ``start`` to ``goal`` of one profile kind.
+
+    start, goal: joint positions (m, rad), shape (n_joints,); limits: one AxisLimits per joint;
+    max_duration: s. Raises InfeasibleError (with the shortest duration) at construction when no
+    move of this kind can end within max_duration.
+    """
+
+    joint_names: tuple[str, ...]
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
+    axis_limits: tuple[AxisLimits, ...]
+    profile: str
+    max_duration: float
+    variable_duration: bool = False
+    shortest: float = field(init=False)
+
+    def __post_init__(self) -> None:
+        if self.profile not in PARAMETERS_PER_AXIS:
+            raise ValueError(f"unknown profile '{self.profile}'")
+        shortest = max(
+            shortest_duration(float(q0), float(q1), limits, self.profile)
+            for q0, q1, limits in zip(self.start, self.goal, self.axis_limits, strict=True)
+        )
+        object.__setattr__(self, "shortest", shortest)
+        if shortest > self.max_duration * (1.0 + 1e-9):
+            raise InfeasibleError(
+                f"max_duration {self.max_duration:.6g} s is too short for the limits: the "
+                f"shortest feasible duration of this {self.profile} move is {shortest:.6g} s",
+                shortest,
+            )
+
+    # -- the decision space -------------------------------------------------------------------
+    @property
+    def per_axis(self) -> int:
+        return PARAMETERS_PER_AXIS[self.profile]
+
+    @property
+    def dimension(self) -> int:
+        return self.per_axis * len(self.joint_names) + int(self.variable_duration)
+
+    @property
+    def bounds(self) -> NDArray[np.float64]:
+        """(dimension, 2) box of the decision vector."""
+        axis_box = [U_ACCEL_BOUNDS, U_CRUISE_BOUNDS, JERK_SHARE_BOUNDS][: self.per_axis]
+        rows = axis_box * len(self.joint_names)
+        if self.variable_duration:
+            rows.append((0.0, 1.0))
+        return np.array(rows, dtype=float)
+
+    @property
+    def limits(self) -> Limits:
+        """The limits every candidate is checked on (no jerk limit for the trapezoid)."""
+        jerk = [math.inf if self.profile == "trapezoid" else lim.j_max for lim in self.axis_limits]
+        return Limits(
+            max_velocity=np.array([lim.v_max for lim in self.axis_limits]),
+            max_acceleration=np.array([lim.a_max for lim in self.axis_limits]),
+            max_jerk=np.array(jerk),
+            max_duration=self.max_duration,
+        )
+
+    def duration_of(self, x: NDArray[np.float64]) -> float:
+        if not self.variable_duration:
+            return self.max_duration
+        u_duration = float(np.clip(x[-1], 0.0, 1.0))
+        return self.shortest + u_duration * (self.max_duration - self.shortest)
+
+    def decode(self, x: NDArray[np.float64]) -> JointSpaceTrajectory:
+        """The trajectory of decision vector ``x`` (clipped into the box)."""
+        x = np.clip(np.asarray(x, dtype=float), self.bounds[:, 0], self.bounds[:, 1])
+        duration = self.duration_of(x)
+        profiles: list[Profile1D] = []
+        for axis, (q0, q1) in enumerate(zip(self.start, self.goal, strict=True)):
+            u = x[axis * self.per_axis : (axis + 1) * self.per_axis]
+            profiles.append(self._axis_profile(float(q0), float(q1), duration, u))
+        return JointSpaceTrajectory(self.joint_names, tuple(profiles))
+
+    def _axis_profile(
+        self, q0: float, q1: float, duration: float, u: NDArray[np.float64]
+    ) -> Profile1D:
+        accel_fraction = float(u[0])
+        if self.profile == "cycloidal":
+            cruise_end = accel_fraction + float(u[1]) * (1.0 - accel_fraction)
+            return Cycloidal(q0, q1, duration, accel_fraction, cruise_end)
+        decel_fraction = (1.0 - accel_fraction) * (1.0 - float(u[1]))
+        jerk_share = float(u[2]) if self.profile == "scurve" else 0.0
+        return DoubleS.fixed_time(
+            q0, q1, duration, accel_fraction, decel_fraction, jerk_share, jerk_share
+        )
+
+    def encode_axis(self, profile: DoubleS) -> NDArray[np.float64]:
+        """Decision variables of one axis that reproduce a double-S ``profile`` of duration T."""
+        duration = profile.duration
+        u_accel = profile.accel_time / duration
+        decel_fraction = profile.decel_time / duration
+        u_cruise = 1.0 - decel_fraction / (1.0 - u_accel) if u_accel < 1.0 else 0.0
+        jerk_share = 2.0 * profile.accel_jerk_time / profile.accel_time if profile.accel_time else 0
+        return np.array([u_accel, u_cruise, jerk_share][: self.per_axis], dtype=float)
+
+    # -- distinguished points -----------------------------------------------------------------
+    def default_x(self) -> NDArray[np.float64]:
+        """The baseline: the hand-tuned one-third-rule profile on every axis, at max_duration.
+
+        An axis whose hand-tuned profile would break a limit (a long move near the shortest
+        duration) gets instead the always-feasible synchronised profile (its time-optimal
+        profile with the peak velocity lowered until it takes T), or for the cycloidal profile
+        the feasible (t1, t2) with the lowest limit ratio, so the baseline is always feasible.
+        """
+        hand_tuned = [BASELINE_ACCEL_FRACTION, BASELINE_CRUISE_SHARE, BASELINE_JERK_SHARE]
+        x = np.array(hand_tuned[: self.per_axis] * len(self.joint_names), dtype=float)
+        if self.variable_duration:
+            x = np.append(x, 1.0)
+        duration = self.duration_of(x)
+        with_jerk = self.profile != "trapezoid"
+        for axis, (q0, q1, limits) in enumerate(
+            zip(self.start, self.goal, self.axis_limits, strict=True)
+        ):
+            block = slice(axis * self.per_axis, (axis + 1) * self.per_axis)
+            profile = self._axis_profile(float(q0), float(q1), duration, x[block])
+            if _limit_ratio(profile, limits, with_jerk) <= 1.0 + 1e-9:
+                continue
+            x[block] = self._feasible_axis(float(q0), float(q1), limits, duration)
+        return x
+
+    def _feasible_axis(
+        self, q0: float, q1: float, limits: AxisLimits, duration: float
+    ) -> NDArray[np.float64]:
+        if self.profile != "cycloidal":
+            axis_limits = limits if self.profile == "scurve" else _without_jerk(limits)
+            return self.encode_axis(DoubleS.synchronized(q0, q1, axis_limits, duration))
+        best_u, best_ratio = np.array([0.5, 0.0]), math.inf
+        for u_accel in np.linspace(*U_ACCEL_BOUNDS, 25):
+            for u_cruise in np.linspace(*U_CRUISE_BOUNDS, 25):
+                u = np.array([u_accel, u_cruise])
+                ratio = _limit_ratio(self._axis_profile(q0, q1, duration, u), limits, True)
+                if ratio < best_ratio:
+                    best_u, best_ratio = u, ratio
+        return best_u
+
+    def analytic_x(self, objective: str) -> NDArray[np.float64] | None:
+        """The closed-form optimum of ``objective`` for this profile, or None where there is none.
+
+        - peak_accel, peak_accel_normalized: per axis the least peak |a| in T = max_duration
+          (scurve: a*(J) = J/2 (T/2 - sqrt(T^2/4 - 8D/(J T))); trapezoid: 4D/T^2; cycloidal:
+          8D/T^2 at t1 = t2 = T/2). Minimising every axis minimises the largest one too.
+        - peak_jerk (scurve): 32D/T^2 per axis, the symmetric 4-segment profile.
+        - duration: every axis synchronised at the shortest feasible duration.
+        Returns None when the closed-form profile of some axis breaks another limit.
+        """
+        if objective not in ANALYTIC_OBJECTIVES[self.profile]:
+            return None
+        duration = self.shortest if objective == "duration" else self.max_duration
+        blocks = []
+        for q0, q1, limits in zip(self.start, self.goal, self.axis_limits, strict=True):
+            block = self._analytic_axis(objective, float(q0), float(q1), limits, duration)
+            if block is None:
+                return None
+            blocks.append(block)
+        x = np.concatenate(blocks)
+        if self.variable_duration:
+            x = np.append(x, 0.0 if objective == "duration" else 1.0)
+        return x
+
+    def _analytic_axis(
+        self, objective: str, q0: float, q1: float, limits: AxisLimits, duration: float
+    ) -> NDArray[np.float64] | None:
+        if q0 == q1:  # a still axis: every profile is the zero move
+            return np.array([0.5, 0.0, 1.0][: self.per_axis])
+        with_jerk = self.profile != "trapezoid"
+        axis_limits = limits if with_jerk else _without_jerk(limits)
+        try:
+            if self.profile == "cycloidal":
+                u = np.array([0.5, 0.0])
+                profile: Profile1D = self._axis_profile(q0, q1, duration, u)
+            elif objective == "duration":
+                profile = DoubleS.synchronized(q0, q1, axis_limits, duration)
+            elif objective == "peak_jerk":
+                quarter = 0.5  # Ta = T/2 with jerk ramps filling it: the 4-segment form
+                profile = DoubleS.fixed_time(q0, q1, duration, quarter, quarter, 1.0, 1.0)
+            else:
+                profile = DoubleS.min_peak_acceleration(q0, q1, axis_limits, duration)
+        except InfeasibleError:
+            return None
+        if _limit_ratio(profile, limits, with_jerk) > 1.0 + 1e-9:
+            return None
+        if isinstance(profile, DoubleS):
+            return self.encode_axis(profile)
+        return np.array([0.5, 0.0])
+
+
+def _without_jerk(limits: AxisLimits) -> AxisLimits:
+    return AxisLimits(limits.v_max, limits.a_max, math.inf)
+
+
+def axis_limits_from(
+    max_velocity: Sequence[float], max_acceleration: Sequence[float], max_jerk: Sequence[float]
+) -> tuple[AxisLimits, ...]:
+    return tuple(
+        AxisLimits(v, a, j)
+        for v, a, j in zip(max_velocity, max_acceleration, max_jerk, strict=True)
+    )

@@ -1,0 +1,162 @@
+"""Objectives: what "better" means for a candidate trajectory, lower is better.
+
+A candidate is judged in two steps:
+
+1. **Limits**, always on the *planned* trajectory (what is commanded to the arm): its analytic
+   per-axis peak velocity, acceleration and jerk against the axis limits, and its duration
+   against max_duration. A candidate that breaks any of them gets
+   ``INFEASIBLE_OFFSET + total excess``, so it never beats one that keeps them all (every
+   feasible value is far below the offset), while the excess still guides a search back.
+2. **Quality**, from a :class:`Measurement`: the planned peaks for ``fitness: model``, or what
+   the arm's sensors reported for ``fitness: sim``. The measurement comes from an
+   :data:`Evaluator`, so the sim-measured fitness is one more evaluator behind the same
+   optimiser interface, not a second planner.
+
+Objectives (selected by name in YAML or per request):
+
+- ``peak_accel``: the paper's Eq. 27 as written: the largest peak |a| over the axes, each in
+  its own unit (m/s^2 or rad/s^2; Q's rad/s^2 tends to dominate).
+- ``peak_accel_normalized`` (default): the largest peak |a_i| / a_max_i.
+- ``peak_jerk``: impact (Table 1): the largest peak |j_i| / j_max_i.
+- ``duration``: the move's duration in s (Table 2).
+- ``residual_vibration``: peak payload displacement after the move (m); ``fitness: sim`` only.
+- ``weighted``: w_a * normalised peak |a| + w_j * normalised peak |j| + w_t * T / max_duration.
+
+The max-over-axes objectives add ``TIE_BREAK`` times the mean over the axes: without it only
+the worst axis counts and the others may keep any (rougher) profile at no cost; with it every
+axis is driven to its own smoothest profile. The reported fitness includes that small term.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+INFEASIBLE_OFFSET = 1e9
+TIE_BREAK = 1e-3
+LIMIT_TOLERANCE = 1e-9  # relative: round-off in the analytic peaks is not a violation
+
+OBJECTIVE_NAMES = (
+    "peak_accel_normalized",
+    "peak_accel",
+    "peak_jerk",
+    "duration",
+    "residual_vibration",
+    "weighted",
+)
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What one run of a candidate showed. Per-axis arrays are in joint order (X, Y, Z, Q).
+
+    peak_acceleration: m/s^2 (rad/s^2 for Q); peak_jerk: m/s^3 (rad/s^3); duration: s;
+    tracking_error: RMS joint error over the run (m, rad mixed; None for the model);
+    residual_vibration: largest payload displacement after the move ends (m; None for the
+    model, which has no payload).
+    """
+
+    peak_acceleration: NDArray[np.float64]
+    peak_jerk: NDArray[np.float64]
+    duration: float
+    tracking_error: float | None = None
+    residual_vibration: float | None = None
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Per-axis kinematic limits (v, a, j) and the time budget (s) a candidate is checked on."""
+
+    max_velocity: NDArray[np.float64]
+    max_acceleration: NDArray[np.float64]
+    max_jerk: NDArray[np.float64]
+    max_duration: float
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Weights of the 'weighted' objective (dimensionless)."""
+
+    acceleration: float = 1.0
+    jerk: float = 0.1
+    duration: float = 0.0
+
+
+def _ratio(peaks: NDArray[np.float64], limits: NDArray[np.float64]) -> NDArray[np.float64]:
+    """peaks / limits, with an infinite limit (no limit: the trapezoid's jerk) giving 0."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratios = np.asarray(peaks, dtype=float) / limits
+    return np.where(np.isinf(limits), 0.0, ratios)
+
+
+def limit_excess(
+    peak_velocity: NDArray[np.float64],
+    peak_acceleration: NDArray[np.float64],
+    peak_jerk: NDArray[np.float64],
+    duration: float,
+    limits: Limits,
+) -> float:
+    """Total relative excess over the limits (0.0 when the candidate keeps all of them)."""
+    ratios = np.concatenate(
+        [
+            _ratio(peak_velocity, limits.max_velocity),
+            _ratio(peak_acceleration, limits.max_acceleration),
+            _ratio(peak_jerk, limits.max_jerk),
+            [duration / limits.max_duration],
+        ]
+    )
+    if not np.all(np.isfinite(ratios)):
+        return math.inf
+    excess = np.maximum(ratios - (1.0 + LIMIT_TOLERANCE), 0.0)
+    return float(np.sum(excess))
+
+
+def _max_with_tie_break(values: NDArray[np.float64]) -> float:
+    return float(np.max(values) + TIE_BREAK * np.mean(values))
+
+
+def objective_value(
+    name: str, measurement: Measurement, limits: Limits, weights: Weights = Weights()
+) -> float:
+    """The named objective of a measurement (lower is better). Raises ValueError for an
+    unknown name, or for 'residual_vibration' on a measurement that has none."""
+    acceleration_ratio = _ratio(measurement.peak_acceleration, limits.max_acceleration)
+    jerk_ratio = _ratio(measurement.peak_jerk, limits.max_jerk)
+    if name == "peak_accel":
+        return _max_with_tie_break(measurement.peak_acceleration)
+    if name == "peak_accel_normalized":
+        return _max_with_tie_break(acceleration_ratio)
+    if name == "peak_jerk":
+        return _max_with_tie_break(jerk_ratio)
+    if name == "duration":
+        # Among equally fast candidates prefer the smoother one.
+        return measurement.duration + TIE_BREAK * float(np.max(acceleration_ratio))
+    if name == "residual_vibration":
+        if measurement.residual_vibration is None:
+            raise ValueError("objective 'residual_vibration' needs fitness 'sim' (a payload)")
+        return measurement.residual_vibration + TIE_BREAK * float(np.max(acceleration_ratio))
+    if name == "weighted":
+        return (
+            weights.acceleration * float(np.max(acceleration_ratio))
+            + weights.jerk * float(np.max(jerk_ratio))
+            + weights.duration * measurement.duration / limits.max_duration
+        )
+    raise ValueError(f"unknown objective '{name}'; expected one of {', '.join(OBJECTIVE_NAMES)}")
+
+
+def penalized(excess: float) -> float:
+    """Fitness of a limit-breaking candidate: worse than any feasible one, graded by excess."""
+    return INFEASIBLE_OFFSET + min(excess, 1e6)
+
+
+Evaluator = Callable[[Sequence[Any]], Sequence[Measurement]]
+"""Runs a batch of candidate trajectories and returns one Measurement each, in order.
+
+The model evaluator reads the planned trajectories' analytic peaks; the sim evaluator
+(planner node) runs each on a simulated arm and measures. Raising an exception aborts the plan
+(the node maps its own SimulatorUnavailable to the service's error code)."""

@@ -1,0 +1,419 @@
+"""The one core entry point: :func:`plan` turns a :class:`PlanRequest` into a :class:`PlanResult`.
+
+request -> limits and path -> per-axis (or path-parameter) profile family -> optimiser over the
+family's parameters -> sampled trajectory. The CLI, the ROS node and the benches all call
+:func:`plan`; the node only converts messages (ros_conversions.py) and supplies, for
+``fitness: sim``, an evaluator that runs candidates on the simulated arm.
+
+Errors are exceptions (:class:`PlanningError` subclasses carrying a :class:`ResultCode`); the ROS
+boundary turns them into the service's error_code and message. No rclpy here.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from enum import IntEnum
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import config as cfg
+from .families import ANALYTIC_OBJECTIVES, JointMoveFamily, axis_limits_from
+from .objectives import (
+    Evaluator,
+    Measurement,
+    Weights,
+    limit_excess,
+    objective_value,
+    penalized,
+)
+from .optimizers import IterationInfo, minimize
+from .profiles import InfeasibleError, ProfileError
+from .trajectory import Samples, Trajectory, sample
+
+MAX_REQUEST_DURATION = 3600.0  # s: longer than any sensible single move; refuse beyond it
+POSITION_TOLERANCE = 1e-9  # m or rad: round-off at a limit is not a violation
+
+
+class ResultCode(IntEnum):
+    """The service's error codes (PlanTrajectory.srv)."""
+
+    SUCCESS = 0
+    INVALID_REQUEST = 1
+    OUT_OF_LIMITS = 2
+    INFEASIBLE = 3
+    SIMULATOR_UNAVAILABLE = 4
+    INTERNAL_ERROR = 5
+
+
+class PlanningError(Exception):
+    """A request that cannot be planned; ``code`` says why, the message says what to change."""
+
+    code = ResultCode.INTERNAL_ERROR
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message)
+        self.message = message
+
+
+class InvalidRequest(PlanningError):
+    code = ResultCode.INVALID_REQUEST
+
+
+class OutOfLimits(PlanningError):
+    code = ResultCode.OUT_OF_LIMITS
+
+
+class Infeasible(PlanningError):
+    code = ResultCode.INFEASIBLE
+
+    def __init__(self, message: str, shortest_duration: float) -> None:
+        super().__init__(message)
+        self.shortest_duration = shortest_duration
+
+
+class SimulatorUnavailable(PlanningError):
+    code = ResultCode.SIMULATOR_UNAVAILABLE
+
+
+class Cancelled(PlanningError):
+    """The caller's should_stop said stop (shutdown, timeout)."""
+
+    code = ResultCode.INTERNAL_ERROR
+
+
+@dataclass(frozen=True)
+class PlanRequest:
+    """One planning request. Empty strings and 0 take the config's defaults (as in the srv).
+
+    start, goal: [x, y, z, q] (m, m, m, rad); via: [x, y, z] for arcs; max_duration: s;
+    seed: 0 = nondeterministic.
+    """
+
+    goal: Sequence[float]
+    start: Sequence[float] = ()
+    motion: str = ""
+    via: Sequence[float] = ()
+    max_duration: float = 0.0
+    profile: str = ""
+    optimizer: str = ""
+    fitness: str = ""
+    objective: str = ""
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """A planned move. Arrays are per joint in ``trajectory.joint_names`` order."""
+
+    trajectory: Trajectory
+    samples: Samples
+    duration: float
+    peak_velocity: NDArray[np.float64]
+    peak_acceleration: NDArray[np.float64]
+    peak_jerk: NDArray[np.float64]
+    fitness: float
+    baseline_fitness: float
+    fitness_history: tuple[float, ...]
+    evaluations: int
+    planning_time: float
+    motion: str
+    profile: str
+    optimizer: str
+    objective: str
+    fitness_source: str
+    parameters: NDArray[np.float64] = field(repr=False)
+    message: str = ""
+
+
+@dataclass(frozen=True)
+class _Resolved:
+    motion: str
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
+    via: NDArray[np.float64] | None
+    max_duration: float
+    profile: str
+    optimizer: str
+    fitness: str
+    objective: str
+    seed: int
+
+
+def _vector(name: str, values: Sequence[float], length: int) -> NDArray[np.float64]:
+    try:
+        array = np.asarray(values, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise InvalidRequest(f"{name} must be a list of numbers ({error})") from None
+    if array.ndim != 1 or array.size != length:
+        raise InvalidRequest(f"{name} needs {length} values, got {array.size}")
+    bad = np.flatnonzero(~np.isfinite(array))
+    if bad.size:
+        raise InvalidRequest(f"{name}[{bad[0]}] is {array[bad[0]]}: every value must be finite")
+    return array
+
+
+def _choice(name: str, value: str, default: str, choices: Sequence[str]) -> str:
+    chosen = value or default
+    if chosen not in choices:
+        raise InvalidRequest(f"unknown {name} '{chosen}'; expected one of {', '.join(choices)}")
+    return chosen
+
+
+def resolve_request(request: PlanRequest, config: cfg.PlannerConfig) -> _Resolved:
+    """Fill defaults and validate every field; raises InvalidRequest or OutOfLimits."""
+    motion = _choice("motion", request.motion, config.motion, cfg.MOTIONS)
+    profile = _choice("profile", request.profile, config.profile, cfg.PROFILES)
+    optimizer = _choice("optimizer", request.optimizer, config.optimizer, cfg.OPTIMIZERS)
+    fitness = _choice("fitness", request.fitness, config.fitness, cfg.FITNESSES)
+    objective = _choice(
+        "objective", request.objective, config.objective, (*cfg.OBJECTIVES, "residual_vibration")
+    )
+    if objective == "residual_vibration" and fitness != "sim":
+        raise InvalidRequest("objective 'residual_vibration' needs fitness 'sim' (a payload)")
+    if profile == "trapezoid" and objective == "peak_jerk":
+        raise InvalidRequest("objective 'peak_jerk' needs a jerk-limited profile, not 'trapezoid'")
+    if not isinstance(request.seed, int) or not 0 <= request.seed < 2**32:
+        raise InvalidRequest(f"seed must be an integer in [0, 2^32), got {request.seed!r}")
+
+    max_duration = float(request.max_duration)
+    if math.isnan(max_duration) or max_duration < 0.0:
+        raise InvalidRequest(f"max_duration must be >= 0 s (0 = default), got {max_duration}")
+    if max_duration == 0.0:
+        max_duration = config.max_duration
+    if not max_duration <= MAX_REQUEST_DURATION:
+        raise InvalidRequest(
+            f"max_duration {max_duration} s is beyond the {MAX_REQUEST_DURATION:.0f} s "
+            "a move may take"
+        )
+
+    joints = len(config.joint_names)
+    if len(request.goal) == 0:
+        raise InvalidRequest("goal is empty: give [x, y, z, q]")
+    goal = _vector("goal", request.goal, joints)
+    if len(request.start) == 0:
+        raise InvalidRequest("start is empty and no joint state of the arm is known yet")
+    start = _vector("start", request.start, joints)
+    via = None
+    if motion == "arc":
+        if len(request.via) == 0:
+            raise InvalidRequest("motion 'arc' needs via: [x, y, z] of a point on the arc")
+        via = _vector("via", request.via, 3)
+    elif len(request.via) != 0:
+        raise InvalidRequest(f"via is only for motion 'arc', not '{motion}'")
+    return _Resolved(
+        motion, start, goal, via, max_duration, profile, optimizer, fitness, objective, request.seed
+    )
+
+
+def check_positions(name: str, positions: NDArray[np.float64], config: cfg.PlannerConfig) -> None:
+    """Raise OutOfLimits naming the joint if ``positions`` is outside the position limits."""
+    for axis, value in enumerate(positions):
+        low, high = config.position_min[axis], config.position_max[axis]
+        if not low - POSITION_TOLERANCE <= value <= high + POSITION_TOLERANCE:
+            raise OutOfLimits(
+                f"{name} {config.joint_names[axis]} = {value:.6g} is outside its limits "
+                f"[{low:.6g}, {high:.6g}]"
+            )
+
+
+def model_measurement(trajectory: Any) -> Measurement:
+    """The planned trajectory's own analytic peaks: ``fitness: model``."""
+    return Measurement(
+        peak_acceleration=np.asarray(trajectory.peak_acceleration, dtype=float),
+        peak_jerk=np.asarray(trajectory.peak_jerk, dtype=float),
+        duration=float(trajectory.duration),
+    )
+
+
+def model_evaluator(trajectories: Sequence[Any]) -> list[Measurement]:
+    return [model_measurement(trajectory) for trajectory in trajectories]
+
+
+def plan(
+    request: PlanRequest,
+    config: cfg.PlannerConfig | None = None,
+    *,
+    evaluator: Evaluator | None = None,
+    should_stop: Callable[[], bool] | None = None,
+) -> PlanResult:
+    """Plan one move. See the module docstring; raises PlanningError subclasses.
+
+    evaluator: measures candidates for ``fitness: sim`` (required then; ignored for model).
+    should_stop: polled after every optimiser iteration; True aborts with Cancelled.
+    """
+    began = time.perf_counter()
+    config = config or cfg.PlannerConfig()
+    resolved = resolve_request(request, config)
+    if resolved.fitness == "sim" and evaluator is None:
+        raise SimulatorUnavailable("fitness 'sim' needs a simulated arm; none is connected")
+    if resolved.motion != "joint":
+        raise InvalidRequest(f"motion '{resolved.motion}' is not built yet; use 'joint'")
+    check_positions("start", resolved.start, config)
+    check_positions("goal", resolved.goal, config)
+
+    variable_duration = resolved.objective == "duration" or (
+        resolved.objective == "weighted" and config.weight_duration > 0.0
+    )
+    try:
+        family = JointMoveFamily(
+            joint_names=tuple(config.joint_names),
+            start=resolved.start,
+            goal=resolved.goal,
+            axis_limits=axis_limits_from(
+                config.max_velocity, config.max_acceleration, config.max_jerk
+            ),
+            profile=resolved.profile,
+            max_duration=resolved.max_duration,
+            variable_duration=variable_duration,
+        )
+    except InfeasibleError as error:
+        raise Infeasible(str(error), error.shortest_duration) from None
+
+    measure: Evaluator = evaluator if resolved.fitness == "sim" and evaluator else model_evaluator
+    limits = family.limits
+    weights = Weights(config.weight_acceleration, config.weight_jerk, config.weight_duration)
+
+    def fitness_of(candidates: NDArray[np.float64]) -> NDArray[np.float64]:
+        trajectories = [family.decode(x) for x in np.atleast_2d(candidates)]
+        values = np.empty(len(trajectories))
+        feasible: list[int] = []
+        for index, trajectory in enumerate(trajectories):
+            excess = limit_excess(
+                trajectory.peak_velocity,
+                trajectory.peak_acceleration,
+                trajectory.peak_jerk,
+                trajectory.duration,
+                limits,
+            )
+            if excess > 0.0:
+                values[index] = penalized(excess)
+            else:
+                feasible.append(index)
+        if feasible:
+            measurements = measure([trajectories[index] for index in feasible])
+            for index, measurement in zip(feasible, measurements, strict=True):
+                values[index] = objective_value(resolved.objective, measurement, limits, weights)
+        return values
+
+    baseline_x = family.default_x()
+    baseline_fitness = float(fitness_of(baseline_x)[0])
+    history: tuple[float, ...] = ()
+    evaluations = 0
+    message = ""
+    if resolved.optimizer == "none":
+        best_x, best_fitness = baseline_x, baseline_fitness
+    elif resolved.optimizer == "analytic":
+        analytic = family.analytic_x(resolved.objective)
+        if analytic is None:
+            kinds = ", ".join(ANALYTIC_OBJECTIVES[resolved.profile])
+            raise InvalidRequest(
+                f"optimizer 'analytic' has no closed form for objective '{resolved.objective}' "
+                f"with profile '{resolved.profile}' on this move (closed forms: {kinds})"
+            )
+        best_x = analytic
+        best_fitness = float(fitness_of(best_x)[0])
+    else:
+        best_x, best_fitness, history, evaluations, message = _optimize(
+            resolved, config, family, fitness_of, baseline_x, baseline_fitness, should_stop
+        )
+
+    trajectory = family.decode(best_x)
+    samples = sample(trajectory, config.sample_rate_hz)
+    return PlanResult(
+        trajectory=trajectory,
+        samples=samples,
+        duration=float(trajectory.duration),
+        peak_velocity=np.asarray(trajectory.peak_velocity, dtype=float),
+        peak_acceleration=np.asarray(trajectory.peak_acceleration, dtype=float),
+        peak_jerk=np.asarray(trajectory.peak_jerk, dtype=float),
+        fitness=best_fitness,
+        baseline_fitness=baseline_fitness,
+        fitness_history=history,
+        evaluations=evaluations,
+        planning_time=time.perf_counter() - began,
+        motion=resolved.motion,
+        profile=resolved.profile,
+        optimizer=resolved.optimizer,
+        objective=resolved.objective,
+        fitness_source=resolved.fitness,
+        parameters=best_x,
+        message=message,
+    )
+
+
+def _optimize(
+    resolved: _Resolved,
+    config: cfg.PlannerConfig,
+    family: JointMoveFamily,
+    fitness_of: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    baseline_x: NDArray[np.float64],
+    baseline_fitness: float,
+    should_stop: Callable[[], bool] | None,
+) -> tuple[NDArray[np.float64], float, tuple[float, ...], int, str]:
+    rng = np.random.default_rng(resolved.seed if resolved.seed else None)
+    seeds = []
+    if config.optimizer_seed_closed_form:
+        analytic = family.analytic_x(resolved.objective)
+        if analytic is not None:
+            seeds.append(analytic)
+    if config.optimizer_seed_baseline:
+        seeds.append(baseline_x)
+    options: dict[str, Any] = {}
+    if resolved.optimizer.startswith("rtppso"):
+        options = {
+            "w_min": config.rtppso_w_min,
+            "w_max": config.rtppso_w_max,
+            "alpha": config.rtppso_alpha,
+            "beta": config.rtppso_beta,
+        }
+    cancelled = False
+
+    def on_iteration(info: IterationInfo) -> bool:
+        nonlocal cancelled
+        cancelled = bool(should_stop and should_stop())
+        return cancelled
+
+    result = minimize(
+        fitness_of,
+        family.bounds,
+        method=resolved.optimizer,
+        rng=rng,
+        budget=(config.optimizer_particles, config.optimizer_iterations),
+        callback=on_iteration,
+        x0=np.array(seeds) if seeds else None,
+        options=options,
+    )
+    if cancelled:
+        raise Cancelled("planning was cancelled before the optimiser finished")
+    best_x, best_fitness = np.asarray(result.x, dtype=float), float(result.fun)
+    message = ""
+    if not best_fitness < penalized(0.0):
+        # Only reachable without the baseline seed: never emit a limit-breaking trajectory.
+        best_x, best_fitness = baseline_x, baseline_fitness
+        message = "the optimiser found no candidate within the limits; returned the baseline"
+    return best_x, best_fitness, tuple(float(v) for v in result.history), result.nfev, message
+
+
+def with_defaults(request: PlanRequest, **changes: Any) -> PlanRequest:
+    """A copy of ``request`` with some fields changed (convenience for callers and tests)."""
+    return replace(request, **changes)
+
+
+__all__ = [
+    "Cancelled",
+    "Infeasible",
+    "InvalidRequest",
+    "OutOfLimits",
+    "PlanRequest",
+    "PlanResult",
+    "PlanningError",
+    "ProfileError",
+    "ResultCode",
+    "SimulatorUnavailable",
+    "plan",
+]

@@ -1,0 +1,181 @@
+"""The planner node: serves ``plan_trajectory`` and, with execute, publishes the result.
+
+A thin adapter: parameters and messages in, one :func:`arm_traj_planner.planner.plan` call,
+messages out. Every exception is caught in the callback and returned as an error code
+(an exception escaping an rclpy callback kills the node and leaves the client hanging).
+
+Threads: the service runs in a reentrant callback group, the /joint_states subscription in its
+own group, on a MultiThreadedExecutor, so several requests are served at once and a request
+never waits on a callback that cannot run.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import rclpy
+from arm_traj_interfaces.srv import PlanTrajectory
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from . import config as cfg
+from . import ros_conversions as conv
+from .planner import PlanningError, ResultCode, plan
+
+TRAJECTORY_TOPIC = "joint_trajectory_controller/joint_trajectory"
+JOINT_STATES_TOPIC = "/joint_states"
+
+RELIABLE = QoSProfile(
+    depth=10,
+    reliability=QoSReliabilityPolicy.RELIABLE,
+    durability=QoSDurabilityPolicy.VOLATILE,
+)
+
+
+def descriptor(spec: cfg.ParameterSpec) -> ParameterDescriptor:
+    """A ParameterDescriptor with the spec's description and, for scalars, its range."""
+    text = spec.description
+    if spec.choices:
+        text += f" One of: {', '.join(spec.choices)}."
+    result = ParameterDescriptor(description=text)
+    if isinstance(spec.default, bool) or spec.low is None or spec.high is None:
+        return result
+    if isinstance(spec.default, int):
+        result.integer_range = [
+            IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)
+        ]
+    elif isinstance(spec.default, float):
+        result.floating_point_range = [
+            FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high), step=0.0)
+        ]
+    return result
+
+
+def _ros_value(value: Any) -> Any:
+    return list(value) if isinstance(value, tuple) else value
+
+
+class PlannerNode(Node):
+    """ROS 2 adapter around the planner core."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("planner", **kwargs)
+        for spec in cfg.PARAMETERS:
+            self.declare_parameter(spec.name, _ros_value(spec.default), descriptor(spec))
+        # Raises ConfigError for a bad YAML: main() reports it and exits non-zero.
+        self._config = cfg.build_config(
+            {spec.name: self.get_parameter(spec.name).value for spec in cfg.PARAMETERS}
+        )
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        self._state_lock = threading.Lock()
+        self._latest_positions: list[float] | None = None
+        self._state_group = MutuallyExclusiveCallbackGroup()
+        self._service_group = ReentrantCallbackGroup()
+        self.create_subscription(
+            JointState,
+            JOINT_STATES_TOPIC,
+            self._on_joint_state,
+            RELIABLE,
+            callback_group=self._state_group,
+        )
+        self._trajectory_publisher = self.create_publisher(
+            JointTrajectory, TRAJECTORY_TOPIC, RELIABLE
+        )
+        self.create_service(
+            PlanTrajectory, "plan_trajectory", self._on_plan, callback_group=self._service_group
+        )
+        self.get_logger().info(
+            f"serving {self.resolve_service_name('plan_trajectory')}; default optimizer "
+            f"'{self._config.optimizer}', profile '{self._config.profile}', "
+            f"max_duration {self._config.max_duration} s"
+        )
+
+    # -- parameters ---------------------------------------------------------------------------
+    def _on_set_parameters(self, parameters: Sequence[Parameter]) -> SetParametersResult:
+        values = self._config.values()
+        for parameter in parameters:
+            value = parameter.value
+            values[parameter.name] = tuple(value) if isinstance(value, list | tuple) else value
+        try:
+            new_config = cfg.build_config(values)
+        except cfg.ConfigError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        self._config = new_config
+        return SetParametersResult(successful=True)
+
+    # -- callbacks ----------------------------------------------------------------------------
+    def _on_joint_state(self, message: JointState) -> None:
+        positions = conv.positions_by_name(message, self._config.joint_names)
+        if positions is not None:
+            with self._state_lock:
+                self._latest_positions = positions
+
+    def _on_plan(self, request: Any, response: Any) -> Any:
+        began = time.perf_counter()
+        config = self._config  # one consistent snapshot for the whole request
+        try:
+            with self._state_lock:
+                latest = None if self._latest_positions is None else list(self._latest_positions)
+            result = plan(conv.request_from_msg(request, latest), config)
+            conv.fill_response(response, result)
+            if request.execute:
+                self._trajectory_publisher.publish(response.trajectory)
+            self.get_logger().info(
+                f"planned {result.motion}/{result.profile}/{result.optimizer}: "
+                f"{result.duration:.3f} s, fitness {result.fitness:.4g} "
+                f"(baseline {result.baseline_fitness:.4g}), {result.evaluations} evaluations, "
+                f"{1000 * result.planning_time:.1f} ms{', executing' if request.execute else ''}"
+            )
+        except PlanningError as error:
+            conv.fill_error(response, error.code, error.message, time.perf_counter() - began)
+            self.get_logger().warning(f"request refused ({error.code.name}): {error.message}")
+        except Exception as error:
+            conv.fill_error(
+                response,
+                ResultCode.INTERNAL_ERROR,
+                f"{type(error).__name__}: {error}",
+                time.perf_counter() - began,
+            )
+            self.get_logger().error(f"internal error while planning: {error!r}")
+        return response
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    node: PlannerNode | None = None
+    try:
+        node = PlannerNode()
+        executor = MultiThreadedExecutor(num_threads=4)
+        executor.add_node(node)
+        executor.spin()
+    except cfg.ConfigError as error:
+        print(f"planner: invalid parameters: {error}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,180 @@
+"""Every conversion between ROS messages and the core's types, in one place.
+
+Both nodes import from here; nothing else in the package builds or reads messages field by
+field. Conventions followed: joint_trajectory_controller's (header stamp 0 = start now,
+strictly increasing time_from_start, positions, velocities and accelerations filled, final
+velocity 0) and REP 145 for sensor_msgs/Imu.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from builtin_interfaces.msg import Duration, Time
+from sensor_msgs.msg import Imu, JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from .planner import PlanRequest, PlanResult, ResultCode
+from .trajectory import Samples
+
+NANOSECONDS = 1_000_000_000
+
+
+def duration_msg(seconds: float) -> Duration:
+    """builtin_interfaces/Duration of ``seconds`` (>= 0), rounded to the nanosecond."""
+    total = round(seconds * NANOSECONDS)
+    return Duration(sec=total // NANOSECONDS, nanosec=total % NANOSECONDS)
+
+
+def duration_seconds(duration: Duration) -> float:
+    return duration.sec + duration.nanosec / NANOSECONDS
+
+
+def time_seconds(stamp: Time) -> float:
+    return stamp.sec + stamp.nanosec / NANOSECONDS
+
+
+def time_msg(seconds: float) -> Time:
+    total = round(seconds * NANOSECONDS)
+    return Time(sec=total // NANOSECONDS, nanosec=total % NANOSECONDS)
+
+
+def trajectory_to_msg(joint_names: Sequence[str], samples: Samples) -> JointTrajectory:
+    """A JointTrajectory of the samples, stamp 0 (= start on receipt), in JTC's convention.
+
+    Points closer than a nanosecond to the previous one would have equal time_from_start once
+    rounded; such a point is dropped (the exact end point is always kept)."""
+    message = JointTrajectory()
+    message.joint_names = list(joint_names)
+    last_nanoseconds = -1
+    points: list[JointTrajectoryPoint] = []
+    count = len(samples.time)
+    for index in range(count):
+        nanoseconds = round(float(samples.time[index]) * NANOSECONDS)
+        if nanoseconds <= last_nanoseconds:
+            if index != count - 1:
+                continue
+            points.pop()  # keep the exact end point rather than its near twin
+        point = JointTrajectoryPoint()
+        point.positions = samples.positions[index].tolist()
+        point.velocities = samples.velocities[index].tolist()
+        point.accelerations = samples.accelerations[index].tolist()
+        point.time_from_start = duration_msg(nanoseconds / NANOSECONDS)
+        points.append(point)
+        last_nanoseconds = nanoseconds
+    message.points = points
+    return message
+
+
+def trajectory_from_msg(
+    message: JointTrajectory,
+) -> tuple[list[str], list[float], list[list[float]], list[list[float]], list[list[float]]]:
+    """(joint_names, times, positions, velocities, accelerations) as plain lists."""
+    return (
+        list(message.joint_names),
+        [duration_seconds(point.time_from_start) for point in message.points],
+        [list(point.positions) for point in message.points],
+        [list(point.velocities) for point in message.points],
+        [list(point.accelerations) for point in message.points],
+    )
+
+
+def request_from_msg(request: Any, latest_positions: Sequence[float] | None) -> PlanRequest:
+    """A core PlanRequest from a PlanTrajectory request; empty start = the arm's latest state."""
+    start = list(request.start)
+    if not start and latest_positions is not None:
+        start = list(latest_positions)
+    return PlanRequest(
+        motion=request.motion,
+        start=start,
+        via=list(request.via),
+        goal=list(request.goal),
+        max_duration=request.max_duration,
+        profile=request.profile,
+        optimizer=request.optimizer,
+        fitness=request.fitness,
+        objective=request.objective,
+        seed=int(request.seed),
+    )
+
+
+def fill_response(response: Any, result: PlanResult) -> Any:
+    """Fill a PlanTrajectory response from a successful PlanResult."""
+    response.error_code = int(ResultCode.SUCCESS)
+    response.message = result.message or "ok"
+    response.trajectory = trajectory_to_msg(result.trajectory.joint_names, result.samples)
+    response.duration = float(result.duration)
+    response.peak_velocity = [float(v) for v in result.peak_velocity]
+    response.peak_acceleration = [float(v) for v in result.peak_acceleration]
+    response.peak_jerk = [float(v) for v in result.peak_jerk]
+    response.fitness = float(result.fitness)
+    response.baseline_fitness = float(result.baseline_fitness)
+    response.fitness_history = [float(v) for v in result.fitness_history]
+    response.evaluations = int(result.evaluations)
+    response.planning_time = float(result.planning_time)
+    return response
+
+
+def fill_error(response: Any, code: ResultCode, message: str, planning_time: float = 0.0) -> Any:
+    """Fill a PlanTrajectory response for a failed request (nothing else is set)."""
+    response.error_code = int(code)
+    response.message = message
+    response.planning_time = float(planning_time)
+    return response
+
+
+def joint_state_msg(
+    stamp: Time,
+    joint_names: Sequence[str],
+    positions: Sequence[float],
+    velocities: Sequence[float],
+    efforts: Sequence[float] | None = None,
+) -> JointState:
+    message = JointState()
+    message.header.stamp = stamp
+    message.name = list(joint_names)
+    message.position = [float(v) for v in positions]
+    message.velocity = [float(v) for v in velocities]
+    message.effort = [float(v) for v in efforts] if efforts is not None else []
+    return message
+
+
+def positions_by_name(message: JointState, joint_names: Sequence[str]) -> list[float] | None:
+    """The message's positions in ``joint_names`` order, or None if a joint is missing."""
+    index = {name: i for i, name in enumerate(message.name)}
+    if any(name not in index for name in joint_names) or len(message.position) != len(message.name):
+        return None
+    return [float(message.position[index[name]]) for name in joint_names]
+
+
+def imu_msg(
+    stamp: Time,
+    frame_id: str,
+    orientation_xyzw: Sequence[float],
+    angular_velocity: Sequence[float],
+    linear_acceleration: Sequence[float],
+    acceleration_variance: float = 0.0,
+) -> Imu:
+    """sensor_msgs/Imu per REP 145: linear acceleration is the specific force (includes
+    gravity: +g up at rest), in ``frame_id``; covariance diagonals are the sensor's variances
+    (0 = known exactly, as a simulation is)."""
+    message = Imu()
+    message.header.stamp = stamp
+    message.header.frame_id = frame_id
+    x, y, z, w = (float(v) for v in orientation_xyzw)
+    message.orientation.x, message.orientation.y = x, y
+    message.orientation.z, message.orientation.w = z, w
+    message.angular_velocity.x, message.angular_velocity.y, message.angular_velocity.z = (
+        float(v) for v in angular_velocity
+    )
+    message.linear_acceleration.x, message.linear_acceleration.y = (
+        float(linear_acceleration[0]),
+        float(linear_acceleration[1]),
+    )
+    message.linear_acceleration.z = float(linear_acceleration[2])
+    variance = float(acceleration_variance)
+    message.orientation_covariance = [variance, 0.0, 0.0, 0.0, variance, 0.0, 0.0, 0.0, variance]
+    message.angular_velocity_covariance = list(message.orientation_covariance)
+    message.linear_acceleration_covariance = list(message.orientation_covariance)
+    return message
