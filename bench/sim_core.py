@@ -1,0 +1,135 @@
+"""Real-time factor of the gantry physics core (sim_bridge.gantry_sim), no ROS.
+
+For each physics rate (240 Hz, 1 kHz) it times a 3 s quintic move on all four axes with the
+sloshing payload, stepping exactly as the ROS node will: ``set_reference`` + ``step`` (servo,
+payload, stepSimulation, full state readout incl. IMU) every physics step. For scale it also
+times bare ``pybullet.stepSimulation`` of the same body and ``step()`` without the payload.
+
+Real-time factor (RTF) = simulated seconds / wall-clock seconds; best of ``--repeats`` runs
+(the minimum is the least disturbed by other processes on the machine).
+
+Usage: ``.venv/bin/python bench/sim_core.py [--repeats 5] [--json out.json]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Callable
+
+import pybullet
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from sim_bridge.gantry_sim import GantrySim, SimConfig
+
+MOVE_S = 3.0
+START = (0.05, 0.05, 0.05, -1.0)
+GOAL = (0.55, 0.5, 0.25, 1.5)
+
+Reference = tuple[list[float], list[float], list[float]]
+
+
+def quintic_references(rate_hz: float) -> list[Reference]:
+    """Setpoints (position m/rad, velocity, acceleration) at every physics step of the move."""
+    deltas = [g - s for s, g in zip(START, GOAL, strict=True)]
+    references = []
+    for step in range(round(MOVE_S * rate_hz)):
+        tau = step / rate_hz / MOVE_S
+        s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+        ds = 30.0 * tau**2 * (1.0 - tau) ** 2 / MOVE_S
+        dds = 60.0 * tau * (1.0 - 3.0 * tau + 2.0 * tau**2) / MOVE_S**2
+        references.append(
+            (
+                [p + d * s for p, d in zip(START, deltas, strict=True)],
+                [d * ds for d in deltas],
+                [d * dds for d in deltas],
+            )
+        )
+    return references
+
+
+def best_wall_time(run: Callable[[], None], repeats: int) -> float:
+    """Minimum wall-clock time of ``run()`` over ``repeats`` calls, s."""
+    best = math.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        run()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def bench_rate(rate_hz: float, repeats: int) -> dict[str, float]:
+    """RTFs at one physics rate; also checks the move actually reached its goal."""
+    references = quintic_references(rate_hz)
+    results: dict[str, float] = {"rate_hz": rate_hz, "steps": float(len(references))}
+    final_error = math.nan
+    for label, payload_mass in (("full_with_payload", 0.05), ("full_no_payload", 0.0)):
+        with GantrySim(SimConfig(physics_rate_hz=rate_hz, payload_mass_kg=payload_mass)) as sim:
+
+            def move(sim: GantrySim = sim) -> None:
+                sim.reset(START)
+                for position, velocity, acceleration in references:
+                    sim.set_reference(position, velocity, acceleration)
+                    sim.step()
+
+            wall = best_wall_time(move, repeats)
+            results[f"rtf_{label}"] = MOVE_S / wall
+            results[f"us_per_step_{label}"] = wall / len(references) * 1e6
+            if payload_mass > 0.0:
+                final_error = max(
+                    abs(g - q) for g, q in zip(GOAL, sim.state.positions, strict=True)
+                )
+                results["payload_displacement_at_move_end_mm"] = 1e3 * max(
+                    abs(v) for v in sim.state.payload_displacement
+                )
+    results["final_error_at_move_end"] = final_error
+
+    with GantrySim(SimConfig(physics_rate_hz=rate_hz)) as sim:
+        client, steps = sim.physics_client_id, len(references)
+
+        def bare() -> None:
+            for _ in range(steps):
+                pybullet.stepSimulation(physicsClientId=client)
+
+        wall = best_wall_time(bare, repeats)
+        results["rtf_bare_stepSimulation"] = MOVE_S / wall
+        results["us_per_step_bare_stepSimulation"] = wall / steps * 1e6
+    return results
+
+
+def main() -> None:
+    """Run the benchmark and print a table (optionally also JSON)."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
+    parser.add_argument("--repeats", type=int, default=5, help="runs per case (best is kept)")
+    parser.add_argument("--json", help="also write the results to this JSON file")
+    args = parser.parse_args()
+
+    all_results = [bench_rate(rate, args.repeats) for rate in (240.0, 1000.0)]
+    print(f"gantry sim core, {MOVE_S:.0f} s quintic move on 4 axes, best of {args.repeats}")
+    header = f"{'rate':>7} {'case':<24} {'RTF':>8} {'us/step':>8}"
+    print(header)
+    print("-" * len(header))
+    for results in all_results:
+        for case in ("full_with_payload", "full_no_payload", "bare_stepSimulation"):
+            print(
+                f"{results['rate_hz']:>5.0f}Hz {case:<24} {results['rtf_' + case]:>7.1f}x "
+                f"{results['us_per_step_' + case]:>8.1f}"
+            )
+        end_error_mm = results["final_error_at_move_end"] * 1e3
+        payload_mm = results["payload_displacement_at_move_end_mm"]
+        print(
+            f"{'':>7} (move end: max |error| {end_error_mm:.3f} mm|mrad, "
+            f"payload displacement {payload_mm:.3f} mm)"
+        )
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as out:
+            json.dump(all_results, out, indent=2)
+
+
+if __name__ == "__main__":
+    main()
