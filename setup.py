@@ -9,7 +9,9 @@ package_name = "arm_traj_planner"
 setup(
     name=package_name,
     version="0.1.0",
-    packages=find_packages(include=["arm_traj_planner", "arm_traj_planner.*", "sim_bridge", "sim_bridge.*"]),
+    packages=find_packages(
+        include=["arm_traj_planner", "arm_traj_planner.*", "sim_bridge", "sim_bridge.*"]
+    ),
     package_data={"sim_bridge": ["urdf/*.urdf"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),

@@ -90,6 +90,10 @@ def node_commands(
     planner_params = planner_params or config_dir / "planner.yaml"
     sim_params = sim_params or config_dir / "sim.yaml"
     python = sys.executable
+    if sims > 1 and not any(o.startswith("sim_namespaces:=") for o in planner_overrides):
+        # Measure candidates on every arm, in parallel (fitness: sim fan-out).
+        names = ", ".join(["'/'"] + [f"'sim_{index}'" for index in range(1, sims)])
+        planner_overrides = [*planner_overrides, f"sim_namespaces:=[{names}]"]
     commands = [
         (
             "planner",

@@ -21,7 +21,14 @@ MOTIONS = ("joint", "line", "arc")
 PROFILES = ("scurve", "trapezoid", "cycloidal")
 OPTIMIZERS = ("rtppso", "rtppso_literal", "pso", "ga", "analytic", "none")
 FITNESSES = ("model", "sim")
-OBJECTIVES = ("peak_accel_normalized", "peak_accel", "peak_jerk", "duration", "weighted")
+OBJECTIVES = (
+    "peak_accel_normalized",
+    "peak_accel",
+    "peak_jerk",
+    "duration",
+    "weighted",
+    "residual_vibration",
+)
 
 
 class ConfigError(ValueError):
@@ -211,6 +218,33 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         "Start the swarm from the baseline too (so the result is never worse).",
     ),
     ParameterSpec(
+        "sim_namespaces",
+        ("/",),
+        "Namespaces of the arms that measure candidates for fitness 'sim' ('/' = the root "
+        "namespace); candidates are spread over them in parallel.",
+    ),
+    ParameterSpec(
+        "sim_timeout",
+        5.0,
+        "s an arm may take to answer before a request fails SIMULATOR_UNAVAILABLE.",
+        low=0.1,
+        high=600.0,
+    ),
+    ParameterSpec(
+        "sim_settle_time",
+        1.0,
+        "s recorded after each candidate ends, for the residual vibration.",
+        low=0.0,
+        high=30.0,
+    ),
+    ParameterSpec(
+        "sim_filter_cutoff_hz",
+        20.0,
+        "Cut-off of the zero-phase low-pass applied to measured accelerations (Hz).",
+        low=0.5,
+        high=500.0,
+    ),
+    ParameterSpec(
         "weight_acceleration",
         1.0,
         "Weight of normalised peak |a| in 'weighted'.",
@@ -261,6 +295,10 @@ class PlannerConfig:
     weight_duration: float = 0.0
     optimizer_seed_closed_form: bool = True
     optimizer_seed_baseline: bool = True
+    sim_namespaces: tuple[str, ...] = ("/",)
+    sim_timeout: float = 5.0
+    sim_settle_time: float = 1.0
+    sim_filter_cutoff_hz: float = 20.0
 
     def values(self) -> dict[str, Any]:
         """The parameter values as a plain mapping (the inverse of :func:`build_config`)."""
@@ -295,6 +333,10 @@ def build_config(values: Mapping[str, Any] | None = None) -> PlannerConfig:
             f"rtppso_w_min = {checked['rtppso_w_min']} must not exceed "
             f"rtppso_w_max = {checked['rtppso_w_max']}"
         )
+    if checked["objective"] == "residual_vibration" and checked["fitness"] != "sim":
+        raise ConfigError("objective 'residual_vibration' needs fitness 'sim' (a payload)")
+    if len(set(checked["sim_namespaces"])) != len(checked["sim_namespaces"]):
+        raise ConfigError("parameter 'sim_namespaces' lists a namespace twice")
     return PlannerConfig(**checked)
 
 

@@ -170,9 +170,7 @@ def resolve_request(request: PlanRequest, config: cfg.PlannerConfig) -> _Resolve
     profile = _choice("profile", request.profile, config.profile, cfg.PROFILES)
     optimizer = _choice("optimizer", request.optimizer, config.optimizer, cfg.OPTIMIZERS)
     fitness = _choice("fitness", request.fitness, config.fitness, cfg.FITNESSES)
-    objective = _choice(
-        "objective", request.objective, config.objective, (*cfg.OBJECTIVES, "residual_vibration")
-    )
+    objective = _choice("objective", request.objective, config.objective, cfg.OBJECTIVES)
     if objective == "residual_vibration" and fitness != "sim":
         raise InvalidRequest("objective 'residual_vibration' needs fitness 'sim' (a payload)")
     if profile == "trapezoid" and objective == "peak_jerk":

@@ -36,10 +36,12 @@ from trajectory_msgs.msg import JointTrajectory
 from . import config as cfg
 from . import ros_conversions as conv
 from .planner import PlanningError, ResultCode, plan
+from .sim_evaluator import SimEvaluator
 
 TRAJECTORY_TOPIC = "joint_trajectory_controller/joint_trajectory"
-JOINT_STATES_TOPIC = "/joint_states"
+JOINT_STATES_TOPIC = "joint_states"
 
+SENSOR_QOS = QoSProfile(depth=100, reliability=QoSReliabilityPolicy.RELIABLE)
 RELIABLE = QoSProfile(
     depth=10,
     reliability=QoSReliabilityPolicy.RELIABLE,
@@ -91,11 +93,21 @@ class PlannerNode(Node):
             JointState,
             JOINT_STATES_TOPIC,
             self._on_joint_state,
-            RELIABLE,
+            SENSOR_QOS,
             callback_group=self._state_group,
         )
         self._trajectory_publisher = self.create_publisher(
             JointTrajectory, TRAJECTORY_TOPIC, RELIABLE
+        )
+        # Arms that measure candidates for fitness 'sim' (namespaces are fixed at start-up).
+        self.sim_evaluator = SimEvaluator(
+            self,
+            [namespace.strip("/") for namespace in self._config.sim_namespaces],
+            self._config.joint_names,
+            timeout=self._config.sim_timeout,
+            settle_time=self._config.sim_settle_time,
+            sample_rate_hz=self._config.sample_rate_hz,
+            filter_cutoff_hz=self._config.sim_filter_cutoff_hz,
         )
         self.create_service(
             PlanTrajectory, "plan_trajectory", self._on_plan, callback_group=self._service_group
@@ -116,6 +128,13 @@ class PlannerNode(Node):
             new_config = cfg.build_config(values)
         except cfg.ConfigError as error:
             return SetParametersResult(successful=False, reason=str(error))
+        if new_config.sim_namespaces != self._config.sim_namespaces:
+            return SetParametersResult(
+                successful=False, reason="sim_namespaces is fixed at start-up; restart the node"
+            )
+        self.sim_evaluator.configure(
+            new_config.sim_timeout, new_config.sim_settle_time, new_config.sample_rate_hz
+        )
         self._config = new_config
         return SetParametersResult(successful=True)
 
@@ -132,9 +151,15 @@ class PlannerNode(Node):
         try:
             with self._state_lock:
                 latest = None if self._latest_positions is None else list(self._latest_positions)
-            result = plan(conv.request_from_msg(request, latest), config)
+            result = plan(
+                conv.request_from_msg(request, latest), config, evaluator=self.sim_evaluator
+            )
             conv.fill_response(response, result)
             if request.execute:
+                if result.fitness_source == "sim":
+                    # The trials left the arms frozen at some candidate's end: put them back
+                    # at the start, at rest and paced, before the real move.
+                    self.sim_evaluator.restore(result.samples.positions[0].tolist())
                 self._trajectory_publisher.publish(response.trajectory)
             self.get_logger().info(
                 f"planned {result.motion}/{result.profile}/{result.optimizer}: "
@@ -161,7 +186,8 @@ def main(args: list[str] | None = None) -> int:
     node: PlannerNode | None = None
     try:
         node = PlannerNode()
-        executor = MultiThreadedExecutor(num_threads=4)
+        # One thread per arm's callback group, plus the service's and the state's.
+        executor = MultiThreadedExecutor(num_threads=4 + len(node.sim_evaluator.channels))
         executor.add_node(node)
         executor.spin()
     except cfg.ConfigError as error:

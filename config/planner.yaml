@@ -29,3 +29,8 @@ planner:
     weight_duration: 0.0
     optimizer_seed_closed_form: true   # start from the closed-form optimum where one exists
     optimizer_seed_baseline: true      # and from the baseline, so a result is never worse
+    # fitness: sim - candidates are measured on the arms in these namespaces, in parallel.
+    sim_namespaces: ["/"]
+    sim_timeout: 5.0             # s an arm may stay silent before SIMULATOR_UNAVAILABLE
+    sim_settle_time: 1.0         # s recorded after each candidate, for residual vibration
+    sim_filter_cutoff_hz: 20.0   # zero-phase low-pass of measured accelerations

@@ -5,8 +5,13 @@ message like joint_trajectory_controller (sim_bridge/trajectory_follower.py); pu
 ``joint_states`` (positions, velocities, efforts), ``imu/data`` (sensor_msgs/Imu of the tool,
 REP 145: linear acceleration includes gravity) and ``payload/displacement`` (the vial's
 liquid relative to the tool, geometry_msgs/Vector3Stamped, m); serves ``reset``
-(arm_traj_interfaces/ResetArm). With ``publish_clock`` it also publishes ``/clock`` with the
-simulated time, so that it can run faster than real time for use_sim_time nodes.
+(arm_traj_interfaces/ResetArm). Message stamps are the simulated clock (the wall time at start
+plus the simulated time), so they stay consistent however fast the simulation runs; with
+``publish_clock`` that clock is also published on ``/clock`` for use_sim_time nodes.
+
+Trials (the planner's ``fitness: sim``): a reset with ``trial`` freezes the arm until the next
+trajectory arrives, runs that trajectory unpaced (as fast as the machine allows) until
+``settle_time`` after its end, then freezes again until the next reset or trajectory.
 
 Physics runs in a thread of its own at ``physics_rate_hz``, paced to ``real_time_factor``;
 the ROS callbacks only swap the trajectory being followed, under a lock.
@@ -110,7 +115,11 @@ class SimNode(Node):
         self._follower: TrajectoryFollower | None = None
         self._hold = (np.array(initial), np.zeros(4), np.zeros(4))
         self._time_base = 0.0  # sim time of the last reset, so stamps never go backwards
+        self._epoch = time.time()  # wall time at sim time 0: stamps read like ROS time
         self._steps = 0
+        self._frozen = False  # a trial reset waits for its trajectory without stepping
+        self._trial_settle = 0.0
+        self._trial_end: float | None = None  # sim time at which a running trial freezes
 
         group = MutuallyExclusiveCallbackGroup()
         self._state_publisher = self.create_publisher(JointState, "joint_states", SENSOR_QOS)
@@ -144,10 +153,8 @@ class SimNode(Node):
         """Simulated seconds since the node started (monotonic across resets)."""
         return self._time_base + self.sim.state.time
 
-    def _stamp(self) -> Any:
-        if self.publish_clock:
-            return conv.time_msg(self.sim_time())
-        return self.get_clock().now().to_msg()
+    def _stamp(self, sim_time: float | None = None) -> Any:
+        return conv.time_msg(self._epoch + (self.sim_time() if sim_time is None else sim_time))
 
     def _current_reference(self, now: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if self._follower is None:
@@ -173,12 +180,14 @@ class SimNode(Node):
                 stamp = conv.time_seconds(message.header.stamp)
                 start = now
                 if stamp != 0.0:
-                    clock_now = now if self.publish_clock else time.time()
-                    start = now + (stamp - clock_now)
+                    start = stamp - self._epoch
                     if start + points.times[-1] < now:
                         raise TrajectoryRejected("the trajectory ends in the past (header.stamp)")
                 initial = self._current_reference(now)
                 self._follower = TrajectoryFollower(points, start, initial)
+                if self._frozen:  # a trial: run it unpaced, then freeze once it has settled
+                    self._trial_end = self._follower.end_time + self._trial_settle
+                    self._frozen = False
             self.get_logger().info(
                 f"following a trajectory of {len(times)} points, {points.times[-1]:.3f} s"
             )
@@ -192,11 +201,18 @@ class SimNode(Node):
             positions = [float(v) for v in request.positions]
             if len(positions) != 4:
                 raise ValueError(f"positions needs 4 values, got {len(positions)}")
+            settle_time = float(request.settle_time)
+            if not 0.0 <= settle_time <= 60.0:
+                raise ValueError(f"settle_time must be in [0, 60] s, got {settle_time}")
             with self._lock:
                 self._time_base += self.sim.state.time
                 self.sim.reset(positions)
                 self._follower = None
                 self._hold = (np.array(positions), np.zeros(4), np.zeros(4))
+                self._frozen = bool(request.trial)
+                self._trial_settle = settle_time
+                self._trial_end = None
+                response.sim_time = self._stamp()
             response.success, response.message = True, "reset"
         except Exception as error:
             response.success, response.message = False, str(error)
@@ -209,9 +225,14 @@ class SimNode(Node):
         )
         next_wall = time.monotonic()
         while self._running:
+            if self._frozen:
+                time.sleep(0.0005)
+                next_wall = time.monotonic()
+                continue
             with self._lock:
                 now = self.sim_time()
-                reference = self._current_reference(now + self.sim_config.time_step_s)
+                # The servo compares the reference with the state at the start of the step.
+                reference = self._current_reference(now)
                 if self._follower is not None and self._follower.finished(now):
                     self._hold = (reference[0], np.zeros(4), np.zeros(4))
                     self._follower = None
@@ -220,13 +241,17 @@ class SimNode(Node):
                 state = self.sim.step()
                 self._steps += 1
                 sim_now = self.sim_time()
+                in_trial = self._trial_end is not None
+                if in_trial and self._trial_end is not None and sim_now >= self._trial_end:
+                    self._trial_end = None
+                    self._frozen = True
             try:
-                self._publish(state, sim_now)
+                self._publish(state, sim_now, force_state=self._frozen)
             except Exception as error:
                 if self._running:
                     self.get_logger().error(f"publishing failed: {error!r}")
                 return
-            if step_wall:
+            if step_wall and not in_trial:
                 next_wall += step_wall
                 delay = next_wall - time.monotonic()
                 if delay > 0:
@@ -234,19 +259,19 @@ class SimNode(Node):
                 elif delay < -MAX_LAG_S:
                     next_wall = time.monotonic()  # fell behind: do not try to catch up
 
-    def _publish(self, state: Any, sim_now: float) -> None:
+    def _publish(self, state: Any, sim_now: float, force_state: bool = False) -> None:
+        """Publish what is due at this step; force_state also sends the joint state now (the
+        last step of a trial, so its end is always reported)."""
+        stamp = self._stamp(sim_now)
         if self._clock_publisher is not None:
-            self._clock_publisher.publish(Clock(clock=conv.time_msg(sim_now)))
-        stamp = None
-        if self._steps % self._state_every == 0:
-            stamp = self._stamp()
+            self._clock_publisher.publish(Clock(clock=stamp))
+        if force_state or self._steps % self._state_every == 0:
             self._state_publisher.publish(
                 conv.joint_state_msg(
                     stamp, self.joint_names, state.positions, state.velocities, state.efforts
                 )
             )
-        if self._steps % self._imu_every == 0:
-            stamp = stamp or self._stamp()
+        if force_state or self._steps % self._imu_every == 0:
             self._imu_publisher.publish(
                 conv.imu_msg(
                     stamp,
