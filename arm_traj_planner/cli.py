@@ -62,14 +62,38 @@ def build_parser() -> argparse.ArgumentParser:
     )
     commands = parser.add_subparsers(dest="command", required=True)
     plan_parser = commands.add_parser("plan", help="plan one move and print it")
-    plan_parser.add_argument("--motion", default="", help="joint, line or arc (default: config)")
+    plan_parser.add_argument(
+        "--motion", default="", help="joint, line, arc or path (default: config)"
+    )
     plan_parser.add_argument(
         "--start", nargs=4, type=float, required=True, metavar=("X", "Y", "Z", "Q")
     )
     plan_parser.add_argument(
-        "--goal", nargs=4, type=float, required=True, metavar=("X", "Y", "Z", "Q")
+        "--goal", nargs=4, type=float, default=(), metavar=("X", "Y", "Z", "Q")
     )
-    plan_parser.add_argument("--via", nargs=3, type=float, default=(), metavar=("X", "Y", "Z"))
+    plan_parser.add_argument(
+        "--via",
+        nargs="+",
+        type=float,
+        default=(),
+        metavar="V",
+        help="arc: X Y Z of a point on the arc; path: 3 values per arc segment",
+    )
+    plan_parser.add_argument(
+        "--waypoints",
+        nargs="+",
+        type=float,
+        default=(),
+        metavar="W",
+        help="path: X Y Z Q of each segment's end",
+    )
+    plan_parser.add_argument(
+        "--segments",
+        nargs="+",
+        default=(),
+        choices=("line", "arc"),
+        help="path: the motion of each segment",
+    )
     plan_parser.add_argument("--max-duration", type=float, default=0.0, help="s; 0 = config")
     plan_parser.add_argument("--profile", default="", help="scurve, trapezoid or cycloidal")
     plan_parser.add_argument("--optimizer", default="", help="rtppso, pso, ga, analytic, none")
@@ -102,6 +126,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         start=arguments.start,
         goal=arguments.goal,
         via=arguments.via,
+        waypoints=arguments.waypoints,
+        segment_motions=arguments.segments,
         max_duration=arguments.max_duration,
         profile=arguments.profile,
         optimizer=arguments.optimizer,

@@ -17,7 +17,7 @@ from typing import Any
 
 JOINT_COUNT = 4
 
-MOTIONS = ("joint", "line", "arc")
+MOTIONS = ("joint", "line", "arc", "path")
 PROFILES = ("scurve", "trapezoid", "cycloidal")
 OPTIMIZERS = ("rtppso", "rtppso_literal", "pso", "ga", "analytic", "none")
 FITNESSES = ("model", "sim")

@@ -22,7 +22,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import config as cfg
+from .cartesian import (
+    POSITION_CHECK_SAMPLES,
+    CartesianSegment,
+    check_segment_position_limits,
+)
 from .families import ANALYTIC_OBJECTIVES, JointMoveFamily, axis_limits_from
+from .kinematics import GantryKinematics, JointLimits
 from .objectives import (
     Evaluator,
     Measurement,
@@ -32,6 +38,8 @@ from .objectives import (
     penalized,
 )
 from .optimizers import IterationInfo, minimize
+from .path_family import PathMoveFamily
+from .paths import ArcPath, LinePath, PathError
 from .profiles import InfeasibleError, ProfileError
 from .trajectory import Samples, Trajectory, sample
 
@@ -94,7 +102,7 @@ class PlanRequest:
     seed: 0 = nondeterministic.
     """
 
-    goal: Sequence[float]
+    goal: Sequence[float] = ()
     start: Sequence[float] = ()
     motion: str = ""
     via: Sequence[float] = ()
@@ -104,6 +112,21 @@ class PlanRequest:
     fitness: str = ""
     objective: str = ""
     seed: int = 0
+    waypoints: Sequence[float] = ()
+    segment_motions: Sequence[str] = ()
+    start_is_joints: bool = False
+
+
+MAX_SEGMENTS = 64
+
+
+@dataclass(frozen=True)
+class SegmentSpec:
+    """One Cartesian segment of a request: 'line' or 'arc' to ``end`` [x, y, z, q]."""
+
+    kind: str
+    end: NDArray[np.float64]
+    via: NDArray[np.float64] | None = None
 
 
 @dataclass(frozen=True)
@@ -142,6 +165,8 @@ class _Resolved:
     fitness: str
     objective: str
     seed: int
+    segments: tuple[SegmentSpec, ...] = ()
+    start_is_joints: bool = False
 
 
 def _vector(name: str, values: Sequence[float], length: int) -> NDArray[np.float64]:
@@ -190,22 +215,74 @@ def resolve_request(request: PlanRequest, config: cfg.PlannerConfig) -> _Resolve
         )
 
     joints = len(config.joint_names)
-    if len(request.goal) == 0:
-        raise InvalidRequest("goal is empty: give [x, y, z, q]")
-    goal = _vector("goal", request.goal, joints)
     if len(request.start) == 0:
         raise InvalidRequest("start is empty and no joint state of the arm is known yet")
     start = _vector("start", request.start, joints)
-    via = None
-    if motion == "arc":
-        if len(request.via) == 0:
-            raise InvalidRequest("motion 'arc' needs via: [x, y, z] of a point on the arc")
-        via = _vector("via", request.via, 3)
-    elif len(request.via) != 0:
-        raise InvalidRequest(f"via is only for motion 'arc', not '{motion}'")
+    if motion != "path" and (request.waypoints or request.segment_motions):
+        raise InvalidRequest(f"waypoints and segment_motions are for motion 'path', not '{motion}'")
+    if motion == "path":
+        segments = _path_segments(request)
+        if len(request.goal) != 0 and not np.allclose(
+            _vector("goal", request.goal, joints), segments[-1].end, rtol=0, atol=1e-12
+        ):
+            raise InvalidRequest("goal must be empty or equal the last waypoint for motion 'path'")
+        goal = segments[-1].end
+        via = None
+    else:
+        if len(request.goal) == 0:
+            raise InvalidRequest("goal is empty: give [x, y, z, q]")
+        goal = _vector("goal", request.goal, joints)
+        via = None
+        if motion == "arc":
+            if len(request.via) == 0:
+                raise InvalidRequest("motion 'arc' needs via: [x, y, z] of a point on the arc")
+            via = _vector("via", request.via, 3)
+        elif len(request.via) != 0:
+            raise InvalidRequest(f"via is only for motion 'arc', not '{motion}'")
+        segments = (SegmentSpec(motion, goal, via),) if motion in ("line", "arc") else ()
+    if segments and profile != "scurve":
+        raise InvalidRequest(
+            f"Cartesian motions are timed by the jerk-limited 'scurve' profile, not '{profile}'"
+        )
     return _Resolved(
-        motion, start, goal, via, max_duration, profile, optimizer, fitness, objective, request.seed
+        motion,
+        start,
+        goal,
+        via,
+        max_duration,
+        profile,
+        optimizer,
+        fitness,
+        objective,
+        request.seed,
+        segments,
+        request.start_is_joints,
     )
+
+
+def _path_segments(request: PlanRequest) -> tuple[SegmentSpec, ...]:
+    """The segments of motion 'path': segment_motions[k] to waypoints[4k:4k+4]; every arc
+    takes the next three values of via."""
+    kinds = list(request.segment_motions)
+    if not 1 <= len(kinds) <= MAX_SEGMENTS:
+        raise InvalidRequest(
+            f"motion 'path' needs 1 to {MAX_SEGMENTS} segment_motions, got {len(kinds)}"
+        )
+    for index, kind in enumerate(kinds):
+        if kind not in ("line", "arc"):
+            raise InvalidRequest(f"segment_motions[{index}] is '{kind}'; expected line or arc")
+    ends = _vector("waypoints", request.waypoints, 4 * len(kinds)).reshape(-1, 4)
+    arcs = kinds.count("arc")
+    vias = _vector("via", request.via, 3 * arcs).reshape(-1, 3) if arcs else np.empty((0, 3))
+    if not arcs and len(request.via) != 0:
+        raise InvalidRequest("via is given but no segment of the path is an arc")
+    segments, next_via = [], 0
+    for kind, end in zip(kinds, ends, strict=True):
+        via = None
+        if kind == "arc":
+            via, next_via = vias[next_via], next_via + 1
+        segments.append(SegmentSpec(kind, end, via))
+    return tuple(segments)
 
 
 def check_positions(name: str, positions: NDArray[np.float64], config: cfg.PlannerConfig) -> None:
@@ -217,6 +294,46 @@ def check_positions(name: str, positions: NDArray[np.float64], config: cfg.Plann
                 f"{name} {config.joint_names[axis]} = {value:.6g} is outside its limits "
                 f"[{low:.6g}, {high:.6g}]"
             )
+
+
+def _cartesian_segments(
+    resolved: _Resolved, config: cfg.PlannerConfig
+) -> tuple[CartesianSegment, ...]:
+    """The request's segments as tool-point paths, checked against the workspace: the start
+    pose (from joints if the start came from /joint_states), every segment's path on a dense
+    grid (not only its ends). Raises InvalidRequest (bad geometry) or OutOfLimits (where)."""
+    kinematics = GantryKinematics(config.tool_offset)
+    position_limits = JointLimits(config.position_min, config.position_max)
+    start = resolved.start
+    if resolved.start_is_joints:
+        check_positions("start", start, config)
+        start = kinematics.joints_to_pose(start)
+    segments = []
+    for index, spec in enumerate(resolved.segments):
+        where = f"segment {index} ({spec.kind})" if len(resolved.segments) > 1 else spec.kind
+        try:
+            if spec.kind == "line":
+                path: LinePath | ArcPath = LinePath(start[:3], spec.end[:3])
+            else:
+                assert spec.via is not None
+                path = ArcPath.through(start[:3], spec.via, spec.end[:3])
+            segment = CartesianSegment(path, float(start[3]), float(spec.end[3]))
+        except PathError as error:
+            raise InvalidRequest(f"{where}: {error}") from None
+        violation = check_segment_position_limits(segment, kinematics, position_limits)
+        if violation is not None:
+            lam = violation.index / (POSITION_CHECK_SAMPLES - 1)
+            pose = segment.pose(lam)
+            axis = violation.joint_index
+            raise OutOfLimits(
+                f"the {where} path leaves the workspace at {100 * lam:.1f}% of its length "
+                f"(tool at x={pose[0]:.4g}, y={pose[1]:.4g}, z={pose[2]:.4g} m, "
+                f"q={pose[3]:.4g} rad): {config.joint_names[axis]} = {violation.value:.6g} "
+                f"is outside [{config.position_min[axis]:.6g}, {config.position_max[axis]:.6g}]"
+            )
+        segments.append(segment)
+        start = spec.end
+    return tuple(segments)
 
 
 def model_measurement(trajectory: Any) -> Measurement:
@@ -249,26 +366,33 @@ def plan(
     resolved = resolve_request(request, config)
     if resolved.fitness == "sim" and evaluator is None:
         raise SimulatorUnavailable("fitness 'sim' needs a simulated arm; none is connected")
-    if resolved.motion != "joint":
-        raise InvalidRequest(f"motion '{resolved.motion}' is not built yet; use 'joint'")
-    check_positions("start", resolved.start, config)
-    check_positions("goal", resolved.goal, config)
-
     variable_duration = resolved.objective == "duration" or (
         resolved.objective == "weighted" and config.weight_duration > 0.0
     )
+    axis_limits = axis_limits_from(config.max_velocity, config.max_acceleration, config.max_jerk)
+    family: JointMoveFamily | PathMoveFamily
     try:
-        family = JointMoveFamily(
-            joint_names=tuple(config.joint_names),
-            start=resolved.start,
-            goal=resolved.goal,
-            axis_limits=axis_limits_from(
-                config.max_velocity, config.max_acceleration, config.max_jerk
-            ),
-            profile=resolved.profile,
-            max_duration=resolved.max_duration,
-            variable_duration=variable_duration,
-        )
+        if resolved.motion == "joint":
+            check_positions("start", resolved.start, config)
+            check_positions("goal", resolved.goal, config)
+            family = JointMoveFamily(
+                joint_names=tuple(config.joint_names),
+                start=resolved.start,
+                goal=resolved.goal,
+                axis_limits=axis_limits,
+                profile=resolved.profile,
+                max_duration=resolved.max_duration,
+                variable_duration=variable_duration,
+            )
+        else:
+            family = PathMoveFamily(
+                joint_names=tuple(config.joint_names),
+                segments=_cartesian_segments(resolved, config),
+                kinematics=GantryKinematics(config.tool_offset),
+                axis_limits=axis_limits,
+                max_duration=resolved.max_duration,
+                variable_duration=variable_duration,
+            )
     except InfeasibleError as error:
         raise Infeasible(str(error), error.shortest_duration) from None
 
@@ -308,6 +432,12 @@ def plan(
     elif resolved.optimizer == "analytic":
         analytic = family.analytic_x(resolved.objective)
         if analytic is None:
+            if resolved.motion != "joint":
+                raise InvalidRequest(
+                    "optimizer 'analytic' has no closed form for Cartesian paths (their joint "
+                    "peaks depend on the path's curvature and the tool offset); use rtppso, "
+                    "pso, ga or none"
+                )
             kinds = ", ".join(ANALYTIC_OBJECTIVES[resolved.profile])
             raise InvalidRequest(
                 f"optimizer 'analytic' has no closed form for objective '{resolved.objective}' "
@@ -347,7 +477,7 @@ def plan(
 def _optimize(
     resolved: _Resolved,
     config: cfg.PlannerConfig,
-    family: JointMoveFamily,
+    family: JointMoveFamily | PathMoveFamily,
     fitness_of: Callable[[NDArray[np.float64]], NDArray[np.float64]],
     baseline_x: NDArray[np.float64],
     baseline_fitness: float,
@@ -356,9 +486,14 @@ def _optimize(
     rng = np.random.default_rng(resolved.seed if resolved.seed else None)
     seeds = []
     if config.optimizer_seed_closed_form:
-        analytic = family.analytic_x(resolved.objective)
-        if analytic is not None:
-            seeds.append(analytic)
+        # Paths have no closed form; their deterministic pattern-search optimum seeds instead.
+        start_point = (
+            family.seed_x(resolved.objective)
+            if isinstance(family, PathMoveFamily)
+            else family.analytic_x(resolved.objective)
+        )
+        if start_point is not None:
+            seeds.append(start_point)
     if config.optimizer_seed_baseline:
         seeds.append(baseline_x)
     options: dict[str, Any] = {}

@@ -83,8 +83,9 @@ def trajectory_from_msg(
 def request_from_msg(request: Any, latest_positions: Sequence[float] | None) -> PlanRequest:
     """A core PlanRequest from a PlanTrajectory request; empty start = the arm's latest state."""
     start = list(request.start)
+    start_is_joints = False
     if not start and latest_positions is not None:
-        start = list(latest_positions)
+        start, start_is_joints = list(latest_positions), True
     return PlanRequest(
         motion=request.motion,
         start=start,
@@ -96,6 +97,9 @@ def request_from_msg(request: Any, latest_positions: Sequence[float] | None) -> 
         fitness=request.fitness,
         objective=request.objective,
         seed=int(request.seed),
+        waypoints=list(request.waypoints),
+        segment_motions=list(request.segment_motions),
+        start_is_joints=start_is_joints,
     )
 
 

@@ -1,0 +1,222 @@
+"""The decision space of a Cartesian move: the shape of each segment's path-parameter profile.
+
+A Cartesian move is one or more segments (line or arc, Q turning along the same lambda),
+each timed by a double-S ``lambda(t)`` from 0 to 1. The total duration is split among the
+segments in proportion to their shortest feasible durations (every segment gets the same
+slack), and an optimiser tunes each segment's lambda shape with the same always-feasible
+encoding as joint moves (families.py): ``(u_accel, u_cruise, jerk_share)`` per segment.
+
+Unlike a joint move, a path has no closed-form peaks: joint velocity, acceleration and jerk
+come from the chain rule through the path's curvature and the tool offset, and are measured
+on a dense grid (cartesian.SegmentPlanner). There is no closed-form optimum either, so
+``analytic_x`` is None; the deterministic pattern search of SegmentPlanner.smoothest gives
+``seed_x``, a good starting point for the swarm.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .cartesian import (
+    DURATION_MARGIN,
+    CartesianSegment,
+    MultiSegmentTrajectory,
+    PathTrajectory,
+    SegmentPlanner,
+)
+from .families import BASELINE_ACCEL_FRACTION, BASELINE_CRUISE_SHARE, BASELINE_JERK_SHARE
+from .kinematics import GantryKinematics
+from .objectives import Limits
+from .profiles import AxisLimits, DoubleS, InfeasibleError
+
+FloatArray = NDArray[np.float64]
+
+U_ACCEL_BOUNDS = (0.01, 0.99)
+U_CRUISE_BOUNDS = (0.0, 0.98)
+# A path's lambda profile must be jerk-limited: a zero jerk share is an acceleration step,
+# i.e. infinite joint jerk, which the sampled peaks would not see.
+PATH_JERK_SHARE_BOUNDS = (0.02, 1.0)
+PER_SEGMENT = 3
+
+
+@dataclass(frozen=True)
+class PathCandidate:
+    """A timed Cartesian move with its joint peaks; a Trajectory (joint space).
+
+    peak_velocity / peak_acceleration / peak_jerk: per joint, measured on the segments'
+    dense grids (m/s, m/s^2, m/s^3; rad/s... for Q)."""
+
+    trajectory: PathTrajectory | MultiSegmentTrajectory
+    peak_velocity: FloatArray
+    peak_acceleration: FloatArray
+    peak_jerk: FloatArray
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return self.trajectory.joint_names
+
+    @property
+    def duration(self) -> float:
+        return self.trajectory.duration
+
+    def at_time(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        return self.trajectory.at_time(t)
+
+    def jerk_at(self, t: ArrayLike) -> FloatArray:
+        return self.trajectory.jerk_at(t)
+
+    def tool_pose_at(self, t: ArrayLike) -> FloatArray:
+        return self.trajectory.tool_pose_at(t)
+
+
+def _shape(u: FloatArray) -> tuple[float, float, float, float]:
+    accel_fraction = float(u[0])
+    decel_fraction = (1.0 - accel_fraction) * (1.0 - float(u[1]))
+    jerk_share = float(u[2])
+    return (accel_fraction, decel_fraction, jerk_share, jerk_share)
+
+
+def _encode(shape: Sequence[float]) -> FloatArray:
+    accel_fraction, decel_fraction, jerk_share = shape[0], shape[1], shape[2]
+    u_cruise = 1.0 - decel_fraction / (1.0 - accel_fraction)
+    return np.array([accel_fraction, u_cruise, jerk_share], dtype=float)
+
+
+@dataclass(frozen=True)
+class PathMoveFamily:
+    """All timings of a chain of Cartesian segments within ``max_duration`` (s).
+
+    Raises InfeasibleError (with the shortest duration, margin included) at construction
+    when the chain cannot be done in max_duration within the limits.
+    """
+
+    joint_names: tuple[str, ...]
+    segments: tuple[CartesianSegment, ...]
+    kinematics: GantryKinematics
+    axis_limits: tuple[AxisLimits, ...]
+    max_duration: float
+    variable_duration: bool = False
+    planners: tuple[SegmentPlanner, ...] = field(init=False)
+    shortest: float = field(init=False)
+    _shares: FloatArray = field(init=False)
+
+    def __post_init__(self) -> None:
+        moving = tuple(s for s in self.segments if not s.is_motionless)
+        object.__setattr__(self, "segments", moving or self.segments[:1])
+        planners = tuple(
+            SegmentPlanner(segment, self.kinematics, self.axis_limits) for segment in self.segments
+        )
+        shortest_each = np.array([planner.shortest_duration() for planner in planners])
+        total = float(shortest_each.sum())
+        object.__setattr__(self, "planners", planners)
+        object.__setattr__(self, "shortest", total)
+        shares = shortest_each / total if total > 0 else np.full(len(planners), 1 / len(planners))
+        object.__setattr__(self, "_shares", shares)
+        if total > self.max_duration * (1.0 + 1e-9):
+            raise InfeasibleError(
+                f"max_duration {self.max_duration:.6g} s is too short for the limits: the "
+                f"shortest feasible duration of this path is {total:.6g} s",
+                total,
+            )
+
+    @property
+    def dimension(self) -> int:
+        return PER_SEGMENT * len(self.segments) + int(self.variable_duration)
+
+    @property
+    def bounds(self) -> FloatArray:
+        rows = [U_ACCEL_BOUNDS, U_CRUISE_BOUNDS, PATH_JERK_SHARE_BOUNDS] * len(self.segments)
+        if self.variable_duration:
+            rows.append((0.0, 1.0))
+        return np.array(rows, dtype=float)
+
+    @property
+    def limits(self) -> Limits:
+        """Limits tightened by the sampling margin: a shape whose sampled peaks meet these
+        meets the true limits at 1 kHz (see cartesian.DURATION_MARGIN)."""
+        margin = DURATION_MARGIN
+        return Limits(
+            max_velocity=np.array([lim.v_max for lim in self.axis_limits]) / margin,
+            max_acceleration=np.array([lim.a_max for lim in self.axis_limits]) / margin**2,
+            max_jerk=np.array([lim.j_max for lim in self.axis_limits]) / margin**3,
+            max_duration=self.max_duration,
+        )
+
+    def duration_of(self, x: FloatArray) -> float:
+        if not self.variable_duration:
+            return self.max_duration
+        return self.shortest + float(np.clip(x[-1], 0, 1)) * (self.max_duration - self.shortest)
+
+    def segment_durations(self, duration: float) -> FloatArray:
+        return duration * self._shares
+
+    def decode(self, x: FloatArray) -> PathCandidate:
+        x = np.clip(np.asarray(x, dtype=float), self.bounds[:, 0], self.bounds[:, 1])
+        durations = self.segment_durations(self.duration_of(x))
+        pieces = []
+        peaks = np.zeros((3, len(self.joint_names)))
+        for index, (segment, planner, duration) in enumerate(
+            zip(self.segments, self.planners, durations, strict=True)
+        ):
+            shape = _shape(x[index * PER_SEGMENT : (index + 1) * PER_SEGMENT])
+            profile = DoubleS.fixed_time(0.0, 1.0, float(duration), *shape)
+            pieces.append(PathTrajectory(segment, self.kinematics, profile, self.joint_names))
+            if segment.is_motionless or duration <= 0.0:
+                continue
+            measured = planner.peaks(shape)
+            scaled = np.array(
+                [
+                    measured.velocity / duration,
+                    measured.acceleration / duration**2,
+                    measured.jerk / duration**3,
+                ]
+            )
+            peaks = np.maximum(peaks, scaled)
+        trajectory = pieces[0] if len(pieces) == 1 else MultiSegmentTrajectory(pieces)
+        return PathCandidate(trajectory, peaks[0], peaks[1], peaks[2])
+
+    def _x_from_shapes(self, shapes: Sequence[Sequence[float]], u_duration: float) -> FloatArray:
+        x = np.concatenate([_encode(shape) for shape in shapes])
+        x = np.clip(x, self.bounds[: len(x), 0], self.bounds[: len(x), 1])
+        return np.append(x, u_duration) if self.variable_duration else x
+
+    def default_x(self) -> FloatArray:
+        """The baseline: the one-third-rule lambda profile on every segment at max_duration,
+        or, for a segment where that breaks a limit, its fastest shape (always feasible)."""
+        hand_tuned = np.array([BASELINE_ACCEL_FRACTION, BASELINE_CRUISE_SHARE, BASELINE_JERK_SHARE])
+        durations = self.segment_durations(self.max_duration)
+        shapes = []
+        for planner, duration in zip(self.planners, durations, strict=True):
+            shape = _shape(hand_tuned)
+            if not planner.segment.is_motionless:
+                peaks = planner.peaks(shape)
+                if peaks.shortest_duration * DURATION_MARGIN > duration * (1 + 1e-12):
+                    shape = planner.fastest().shape
+            shapes.append(shape)
+        return self._x_from_shapes(shapes, 1.0)
+
+    def analytic_x(self, objective: str) -> FloatArray | None:
+        """None: a path's joint peaks have no closed form (see seed_x)."""
+        return None
+
+    def seed_x(self, objective: str) -> FloatArray | None:
+        """The pattern-search optimum of SegmentPlanner for acceleration objectives, the
+        fastest shapes for 'duration'; None for the others."""
+        if objective == "duration":
+            shapes = [planner.fastest().shape for planner in self.planners]
+            return self._x_from_shapes(shapes, 0.0)
+        if objective not in ("peak_accel_normalized", "peak_accel"):
+            return None
+        durations = self.segment_durations(self.max_duration)
+        try:
+            smoothest = [
+                planner.smoothest(float(duration))
+                for planner, duration in zip(self.planners, durations, strict=True)
+            ]
+        except InfeasibleError:
+            return None
+        return self._x_from_shapes([peaks.shape for peaks in smoothest], 1.0)
