@@ -27,9 +27,22 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from .objectives import Limits
+from .objectives import (
+    BATCH_OBJECTIVES,
+    Evaluator,
+    FitnessFunction,
+    Limits,
+    Weights,
+    limit_excesses,
+    objective_value,
+    objective_values,
+    penalized_rows,
+    trajectory_fitness_function,
+)
 from .profiles import AxisLimits, Cycloidal, DoubleS, InfeasibleError, Profile1D, shortest_duration
 from .trajectory import JointSpaceTrajectory
+
+DEFAULT_WEIGHTS = Weights()
 
 # The hand-tuned "trial-and-error" profile the paper starts from, and our baseline: the
 # classic one-third rule (accelerate, cruise, decelerate for a third of the time each), with
@@ -62,6 +75,28 @@ def _limit_ratio(profile: Profile1D, limits: AxisLimits, with_jerk: bool) -> flo
     if with_jerk and math.isfinite(limits.j_max):
         ratios.append(profile.peak_jerk / limits.j_max)
     return max(ratios)
+
+
+@dataclass(frozen=True)
+class CandidatePeaks:
+    """Analytic peaks of n decoded candidates, one row per candidate, joints along axis 1.
+
+    velocity: (n, n_joints) units/s; acceleration: (n, n_joints) units/s^2; jerk:
+    (n, n_joints) units/s^3 (inf where a phase has an acceleration step); duration: (n,) s.
+    Row i equals the peaks of ``family.decode(candidates[i])``.
+    """
+
+    velocity: NDArray[np.float64]
+    acceleration: NDArray[np.float64]
+    jerk: NDArray[np.float64]
+    duration: NDArray[np.float64]
+
+
+def _cruise_times(
+    duration: NDArray[np.float64], accel_time: NDArray[np.float64], decel_time: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """profiles._cruise_time elementwise: Tv = max(0, T - Ta - Td), s."""
+    return np.maximum(0.0, duration - accel_time - decel_time)
 
 
 @dataclass(frozen=True)
@@ -141,6 +176,114 @@ class JointMoveFamily:
             u = x[axis * self.per_axis : (axis + 1) * self.per_axis]
             profiles.append(self._axis_profile(float(q0), float(q1), duration, u))
         return JointSpaceTrajectory(self.joint_names, tuple(profiles))
+
+    # -- batch evaluation (the optimisers' hot path) -------------------------------------------
+    def peaks(self, candidates: NDArray[np.float64]) -> CandidatePeaks:
+        """Peaks of every candidate in closed form, without building profile objects.
+
+        candidates: (n, dimension) or (dimension,) decision vectors (clipped into the box like
+        :meth:`decode`). The arithmetic is DoubleS.fixed_time's and Cycloidal's, operation for
+        operation, so each row equals the peaks of ``decode(candidates[i])``.
+        """
+        X = np.atleast_2d(np.asarray(candidates, dtype=float))
+        bounds = self.bounds
+        X = np.clip(X, bounds[:, 0], bounds[:, 1])
+        n = X.shape[0]
+        if self.variable_duration:
+            duration = self.shortest + X[:, -1] * (self.max_duration - self.shortest)
+        else:
+            duration = np.full(n, float(self.max_duration))
+        joints = len(self.joint_names)
+        blocks = X[:, : self.per_axis * joints].reshape(n, joints, self.per_axis)
+        distance = np.abs(
+            np.array([float(q1) - float(q0) for q0, q1 in zip(self.start, self.goal, strict=True)])
+        )
+        moving = distance != 0.0
+        T = duration[:, None]
+        u_accel = blocks[:, :, 0]
+        if self.profile == "cycloidal":
+            cruise_end = u_accel + blocks[:, :, 1] * (1.0 - u_accel)
+            normalised_peak = 2.0 * distance / (1.0 + cruise_end - u_accel)
+            ramp = np.minimum(u_accel, 1.0 - cruise_end)
+            velocity = normalised_peak / T
+            # float_power is libm's pow, as Python's ** in Cycloidal; numpy's ** is not (x**2 is
+            # x*x, x**3 two products), which differs in the last bit now and then.
+            acceleration = 2.0 * normalised_peak / (ramp * np.float_power(T, 2))
+            jerk = (
+                2.0 * math.pi * normalised_peak / (np.float_power(ramp, 2) * np.float_power(T, 3))
+            )
+            return CandidatePeaks(velocity, acceleration, jerk, duration.copy())
+        decel_fraction = (1.0 - u_accel) * (1.0 - blocks[:, :, 1])
+        jerk_share = blocks[:, :, 2] if self.profile == "scurve" else np.zeros_like(u_accel)
+        accel_time = u_accel * T
+        decel_time = decel_fraction * T
+        cruise_time = _cruise_times(np.broadcast_to(T, u_accel.shape), accel_time, decel_time)
+        accel_jerk_time = jerk_share * 0.5 * accel_time
+        decel_jerk_time = jerk_share * 0.5 * decel_time
+        with np.errstate(divide="ignore", invalid="ignore"):
+            speed = distance / (0.5 * accel_time + cruise_time + 0.5 * decel_time)
+            accel_level = speed / (accel_time - accel_jerk_time)
+            decel_level = speed / (decel_time - decel_jerk_time)
+            accel_jerk = np.where(accel_jerk_time == 0.0, math.inf, accel_level / accel_jerk_time)
+            decel_jerk = np.where(decel_jerk_time == 0.0, math.inf, decel_level / decel_jerk_time)
+        velocity = np.where(moving, speed, 0.0)
+        acceleration = np.where(moving, np.maximum(accel_level, decel_level), 0.0)
+        jerk = np.where(moving, np.maximum(accel_jerk, decel_jerk), 0.0)
+        total = np.max(accel_time + cruise_time + decel_time, axis=1)
+        return CandidatePeaks(velocity, acceleration, jerk, total)
+
+    def fitness_function(
+        self,
+        objective: str,
+        weights: Weights = DEFAULT_WEIGHTS,
+        evaluator: Evaluator | None = None,
+    ) -> FitnessFunction:
+        """The optimisers' objective: (n, dimension) candidates -> (n,) fitness.
+
+        Limits are checked on the planned peaks (:meth:`peaks`, batch): a limit-breaking
+        candidate gets ``penalized(excess)``. The others get ``objective`` - for the model
+        (``evaluator`` None) from the same peaks in one batch, otherwise from what
+        ``evaluator`` measures on their decoded trajectories (only feasible ones are decoded
+        and run). Values equal, candidate by candidate, those of decoding every candidate and
+        calling limit_excess / objective_value / penalized on it.
+        """
+        limits = self.limits
+        if evaluator is None and objective not in BATCH_OBJECTIVES:
+            raise ValueError(f"objective '{objective}' needs a measuring evaluator (fitness sim)")
+
+        def fitness_of(candidates: NDArray[np.float64]) -> NDArray[np.float64]:
+            X = np.atleast_2d(np.asarray(candidates, dtype=float))
+            peaks = self.peaks(X)
+            excess = limit_excesses(
+                peaks.velocity, peaks.acceleration, peaks.jerk, peaks.duration, limits
+            )
+            feasible = excess <= 0.0
+            values = penalized_rows(excess)
+            if evaluator is None:
+                quality = objective_values(
+                    objective, peaks.acceleration, peaks.jerk, peaks.duration, limits, weights
+                )
+                return np.where(feasible, quality, values)
+            indices = np.flatnonzero(feasible)
+            if indices.size:
+                measurements = evaluator([self.decode(X[index]) for index in indices])
+                for index, measurement in zip(indices, measurements, strict=True):
+                    values[index] = objective_value(objective, measurement, limits, weights)
+            return values
+
+        return fitness_of
+
+    def reference_fitness_function(
+        self,
+        objective: str,
+        weights: Weights = DEFAULT_WEIGHTS,
+        evaluator: Evaluator | None = None,
+    ) -> FitnessFunction:
+        """The object path of :meth:`fitness_function`: decode every candidate into profile
+        objects and judge it with the scalar limit_excess / objective_value / penalized (what
+        planner.plan did before the batch path). Slow; kept as the reference it is tested
+        against."""
+        return trajectory_fitness_function(self.decode, self.limits, objective, weights, evaluator)
 
     def _axis_profile(
         self, q0: float, q1: float, duration: float, u: NDArray[np.float64]

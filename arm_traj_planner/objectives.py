@@ -154,9 +154,142 @@ def penalized(excess: float) -> float:
     return INFEASIBLE_OFFSET + min(excess, 1e6)
 
 
+# -- batch forms ---------------------------------------------------------------------------
+# The same arithmetic as limit_excess / objective_value / penalized, one row per candidate, so
+# the optimisers' thousands of candidates are judged without a Python loop. Each function
+# gives, row by row, the same value as its scalar counterpart (test_paper_objectives.py).
+
+BATCH_OBJECTIVES = ("peak_accel_normalized", "peak_accel", "peak_jerk", "duration", "weighted")
+"""Objectives that :func:`objective_values` computes from planned peaks (not residual_vibration,
+which needs a simulated payload)."""
+
+
+def limit_excesses(
+    peak_velocity: NDArray[np.float64],
+    peak_acceleration: NDArray[np.float64],
+    peak_jerk: NDArray[np.float64],
+    duration: NDArray[np.float64],
+    limits: Limits,
+) -> NDArray[np.float64]:
+    """:func:`limit_excess` of n candidates at once.
+
+    peak_*: (n, n_joints) in joint units (m/s, m/s^2, m/s^3; rad for Q); duration: (n,) s.
+    Returns (n,) total relative excess, 0.0 where a candidate keeps every limit, inf where a
+    ratio is not finite (e.g. an acceleration step under a finite jerk limit).
+    """
+    ratios = np.concatenate(
+        [
+            _ratio(peak_velocity, limits.max_velocity),
+            _ratio(peak_acceleration, limits.max_acceleration),
+            _ratio(peak_jerk, limits.max_jerk),
+            (np.asarray(duration, dtype=float) / limits.max_duration)[:, None],
+        ],
+        axis=1,
+    )
+    excess = np.sum(np.maximum(ratios - (1.0 + LIMIT_TOLERANCE), 0.0), axis=1)
+    return np.where(np.all(np.isfinite(ratios), axis=1), excess, math.inf)
+
+
+def _max_with_tie_break_rows(values: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.max(values, axis=1) + TIE_BREAK * np.mean(values, axis=1)
+
+
+def objective_values(
+    name: str,
+    peak_acceleration: NDArray[np.float64],
+    peak_jerk: NDArray[np.float64],
+    duration: NDArray[np.float64],
+    limits: Limits,
+    weights: Weights = Weights(),
+) -> NDArray[np.float64]:
+    """:func:`objective_value` of n model measurements at once (lower is better).
+
+    peak_acceleration, peak_jerk: (n, n_joints) joint units; duration: (n,) s. Raises
+    ValueError for a name not in :data:`BATCH_OBJECTIVES`.
+    """
+    acceleration_ratio = _ratio(peak_acceleration, limits.max_acceleration)
+    jerk_ratio = _ratio(peak_jerk, limits.max_jerk)
+    duration = np.asarray(duration, dtype=float)
+    if name == "peak_accel":
+        return _max_with_tie_break_rows(np.asarray(peak_acceleration, dtype=float))
+    if name == "peak_accel_normalized":
+        return _max_with_tie_break_rows(acceleration_ratio)
+    if name == "peak_jerk":
+        return _max_with_tie_break_rows(jerk_ratio)
+    if name == "duration":
+        return duration + TIE_BREAK * np.max(acceleration_ratio, axis=1)
+    if name == "weighted":
+        return (
+            weights.acceleration * np.max(acceleration_ratio, axis=1)
+            + weights.jerk * np.max(jerk_ratio, axis=1)
+            + weights.duration * duration / limits.max_duration
+        )
+    raise ValueError(
+        f"objective '{name}' has no batch form; expected one of {', '.join(BATCH_OBJECTIVES)}"
+    )
+
+
+def penalized_rows(excess: NDArray[np.float64]) -> NDArray[np.float64]:
+    """:func:`penalized` of each excess in an (n,) array."""
+    return INFEASIBLE_OFFSET + np.minimum(excess, 1e6)
+
+
 Evaluator = Callable[[Sequence[Any]], Sequence[Measurement]]
 """Runs a batch of candidate trajectories and returns one Measurement each, in order.
 
 The model evaluator reads the planned trajectories' analytic peaks; the sim evaluator
 (planner node) runs each on a simulated arm and measures. Raising an exception aborts the plan
 (the node maps its own SimulatorUnavailable to the service's error code)."""
+
+
+FitnessFunction = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+"""The optimisers' objective: (n, d) candidates in, (n,) fitness out (lower is better)."""
+
+
+def model_measurement(trajectory: Any) -> Measurement:
+    """``fitness: model``: the planned trajectory's own peaks (its peak_* attributes)."""
+    return Measurement(
+        peak_acceleration=np.asarray(trajectory.peak_acceleration, dtype=float),
+        peak_jerk=np.asarray(trajectory.peak_jerk, dtype=float),
+        duration=float(trajectory.duration),
+    )
+
+
+def trajectory_fitness_function(
+    decode: Callable[[NDArray[np.float64]], Any],
+    limits: Limits,
+    objective: str,
+    weights: Weights = Weights(),
+    evaluator: Evaluator | None = None,
+) -> FitnessFunction:
+    """The object path: decode every candidate into a trajectory with peak_* attributes,
+    penalise the limit-breaking ones and measure the others (with ``evaluator``, or from
+    their own peaks). Any family with a decode() can use it; joint moves also have a faster
+    batch path (families.JointMoveFamily.fitness_function) that gives the same values."""
+
+    def fitness_of(candidates: NDArray[np.float64]) -> NDArray[np.float64]:
+        trajectories = [decode(x) for x in np.atleast_2d(candidates)]
+        values = np.empty(len(trajectories))
+        feasible: list[int] = []
+        for index, trajectory in enumerate(trajectories):
+            excess = limit_excess(
+                trajectory.peak_velocity,
+                trajectory.peak_acceleration,
+                trajectory.peak_jerk,
+                trajectory.duration,
+                limits,
+            )
+            if excess > 0.0:
+                values[index] = penalized(excess)
+            else:
+                feasible.append(index)
+        if feasible:
+            chosen = [trajectories[index] for index in feasible]
+            measurements = (
+                evaluator(chosen) if evaluator else [model_measurement(t) for t in chosen]
+            )
+            for index, measurement in zip(feasible, measurements, strict=True):
+                values[index] = objective_value(objective, measurement, limits, weights)
+        return values
+
+    return fitness_of

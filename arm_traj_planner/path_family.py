@@ -28,9 +28,14 @@ from .cartesian import (
     PathTrajectory,
     SegmentPlanner,
 )
-from .families import BASELINE_ACCEL_FRACTION, BASELINE_CRUISE_SHARE, BASELINE_JERK_SHARE
+from .families import (
+    BASELINE_ACCEL_FRACTION,
+    BASELINE_CRUISE_SHARE,
+    BASELINE_JERK_SHARE,
+    DEFAULT_WEIGHTS,
+)
 from .kinematics import GantryKinematics
-from .objectives import Limits
+from .objectives import Evaluator, FitnessFunction, Limits, Weights, trajectory_fitness_function
 from .profiles import AxisLimits, DoubleS, InfeasibleError
 
 FloatArray = NDArray[np.float64]
@@ -178,6 +183,13 @@ class PathMoveFamily:
             peaks = np.maximum(peaks, scaled)
         trajectory = pieces[0] if len(pieces) == 1 else MultiSegmentTrajectory(pieces)
         return PathCandidate(trajectory, peaks[0], peaks[1], peaks[2])
+
+    def fitness_function(
+        self, objective: str, weights: Weights = DEFAULT_WEIGHTS, evaluator: Evaluator | None = None
+    ) -> FitnessFunction:
+        """The optimisers' objective over this family (object path: paths have no batch
+        closed form for their peaks)."""
+        return trajectory_fitness_function(self.decode, self.limits, objective, weights, evaluator)
 
     def _x_from_shapes(self, shapes: Sequence[Sequence[float]], u_duration: float) -> FloatArray:
         x = np.concatenate([_encode(shape) for shape in shapes])

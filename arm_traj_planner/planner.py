@@ -31,10 +31,7 @@ from .families import ANALYTIC_OBJECTIVES, JointMoveFamily, axis_limits_from
 from .kinematics import GantryKinematics, JointLimits
 from .objectives import (
     Evaluator,
-    Measurement,
     Weights,
-    limit_excess,
-    objective_value,
     penalized,
 )
 from .optimizers import IterationInfo, minimize
@@ -336,19 +333,6 @@ def _cartesian_segments(
     return tuple(segments)
 
 
-def model_measurement(trajectory: Any) -> Measurement:
-    """The planned trajectory's own analytic peaks: ``fitness: model``."""
-    return Measurement(
-        peak_acceleration=np.asarray(trajectory.peak_acceleration, dtype=float),
-        peak_jerk=np.asarray(trajectory.peak_jerk, dtype=float),
-        duration=float(trajectory.duration),
-    )
-
-
-def model_evaluator(trajectories: Sequence[Any]) -> list[Measurement]:
-    return [model_measurement(trajectory) for trajectory in trajectories]
-
-
 def plan(
     request: PlanRequest,
     config: cfg.PlannerConfig | None = None,
@@ -396,31 +380,10 @@ def plan(
     except InfeasibleError as error:
         raise Infeasible(str(error), error.shortest_duration) from None
 
-    measure: Evaluator = evaluator if resolved.fitness == "sim" and evaluator else model_evaluator
-    limits = family.limits
     weights = Weights(config.weight_acceleration, config.weight_jerk, config.weight_duration)
-
-    def fitness_of(candidates: NDArray[np.float64]) -> NDArray[np.float64]:
-        trajectories = [family.decode(x) for x in np.atleast_2d(candidates)]
-        values = np.empty(len(trajectories))
-        feasible: list[int] = []
-        for index, trajectory in enumerate(trajectories):
-            excess = limit_excess(
-                trajectory.peak_velocity,
-                trajectory.peak_acceleration,
-                trajectory.peak_jerk,
-                trajectory.duration,
-                limits,
-            )
-            if excess > 0.0:
-                values[index] = penalized(excess)
-            else:
-                feasible.append(index)
-        if feasible:
-            measurements = measure([trajectories[index] for index in feasible])
-            for index, measurement in zip(feasible, measurements, strict=True):
-                values[index] = objective_value(resolved.objective, measurement, limits, weights)
-        return values
+    fitness_of = family.fitness_function(
+        resolved.objective, weights, evaluator if resolved.fitness == "sim" else None
+    )
 
     baseline_x = family.default_x()
     baseline_fitness = float(fitness_of(baseline_x)[0])
