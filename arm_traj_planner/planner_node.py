@@ -26,6 +26,7 @@ from rcl_interfaces.msg import (
     SetParametersResult,
 )
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -190,7 +191,8 @@ def main(args: list[str] | None = None) -> int:
         executor = MultiThreadedExecutor(num_threads=4 + len(node.sim_evaluator.channels))
         executor.add_node(node)
         executor.spin()
-    except cfg.ConfigError as error:
+    except (cfg.ConfigError, ParameterException) as error:
+        # A YAML or -p value out of its declared range, of the wrong type or inconsistent.
         print(f"planner: invalid parameters: {error}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -34,7 +34,7 @@ def ros_system(
     """The planner and one simulated arm as separate processes, plus a connected client.
 
     A module may override node parameters with module-level PLANNER_OVERRIDES /
-    SIM_OVERRIDES lists of "name:=value"."""
+    SIM_OVERRIDES lists of "name:=value", and the number of sims with SIMS (default 1)."""
     assert os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE") == "LOCALHOST"
     import rclpy
 
@@ -42,7 +42,9 @@ def ros_system(
     from arm_traj_planner.client import PlannerClient
 
     log_dir = tmp_path_factory.mktemp("ros_logs")
+    sims = getattr(request.module, "SIMS", 1)
     bringup = launch(
+        sims=sims,
         planner_overrides=getattr(request.module, "PLANNER_OVERRIDES", ()),
         sim_overrides=getattr(request.module, "SIM_OVERRIDES", ()),
         log_dir=log_dir,
@@ -51,7 +53,7 @@ def ros_system(
         rclpy.init()
     client = PlannerClient(f"test_client_{os.getpid()}")
     try:
-        if not client.wait_ready(timeout=60.0):
+        if not client.wait_ready(timeout=60.0, need_sim=sims > 0):
             logs = "\n".join(p.read_text() for p in log_dir.glob("*.log"))
             pytest.fail(f"nodes did not come up: {bringup.failed()}\n{logs}")
         yield bringup, client, log_dir
