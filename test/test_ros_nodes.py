@@ -61,6 +61,8 @@ def test_empty_start_uses_the_arms_joint_states(ros_system):
     _, client, _ = ros_system
     assert client.reset([0.2, 0.2, 0.1, 0.5]).success
     assert client.wait_for_positions([0.2, 0.2, 0.1, 0.5], 1e-3, timeout=5.0) is not None
+    # The planner has its own subscription: give it the same states before asking.
+    time.sleep(0.3)
     response = client.plan(start=[], goal=GOAL, optimizer="none")
     assert response.error_code == 0, response.message
     first = response.trajectory.points[0].positions

@@ -60,8 +60,12 @@ BAD_INPUT_MATRIX = [
     ("unknown optimizer", {"optimizer": "simplex"}, INVALID, "optimizer"),
     ("unknown fitness", {"fitness": "oracle"}, INVALID, "fitness"),
     ("unknown objective", {"objective": "beauty"}, INVALID, "objective"),
-    ("line outside workspace", {"motion": "arc", "via": [0.05, 0.5, 0.1],
-                                "goal": [0.4, 0.1, 0.05, 0.0]}, OUT_OF_LIMITS, "leaves"),
+    (
+        "arc outside workspace",
+        {"motion": "arc", "via": [0.05, 0.5, 0.1], "goal": [0.4, 0.1, 0.05, 0.0]},
+        OUT_OF_LIMITS,
+        "leaves",
+    ),
 ]
 
 
