@@ -218,6 +218,13 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         "Start the swarm from the baseline too (so the result is never worse).",
     ),
     ParameterSpec(
+        "optimizer_separable",
+        True,
+        "With model fitness and a per-axis objective at a fixed duration, give each axis its "
+        "own swarm (every evaluation serves all axes); false = one swarm over all variables, "
+        "as in the paper.",
+    ),
+    ParameterSpec(
         "sim_namespaces",
         ("/",),
         "Namespaces of the arms that measure candidates for fitness 'sim' ('/' = the root "
@@ -295,6 +302,7 @@ class PlannerConfig:
     weight_duration: float = 0.0
     optimizer_seed_closed_form: bool = True
     optimizer_seed_baseline: bool = True
+    optimizer_separable: bool = True
     sim_namespaces: tuple[str, ...] = ("/",)
     sim_timeout: float = 5.0
     sim_settle_time: float = 1.0

@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 
 from .objectives import (
     BATCH_OBJECTIVES,
+    LIMIT_TOLERANCE,
     Evaluator,
     FitnessFunction,
     Limits,
@@ -37,6 +38,7 @@ from .objectives import (
     objective_value,
     objective_values,
     penalized_rows,
+    ratio_to_limit,
     trajectory_fitness_function,
 )
 from .profiles import AxisLimits, Cycloidal, DoubleS, InfeasibleError, Profile1D, shortest_duration
@@ -58,6 +60,10 @@ U_CRUISE_BOUNDS = (0.0, 0.98)
 JERK_SHARE_BOUNDS = (0.0, 1.0)
 
 PARAMETERS_PER_AXIS = {"scurve": 3, "trapezoid": 2, "cycloidal": 2}
+
+# Objectives that are a monotone combination (max plus a small mean) of per-axis terms, each
+# depending only on that axis's own variables at a fixed duration.
+SEPARABLE_OBJECTIVES = ("peak_accel_normalized", "peak_accel", "peak_jerk")
 
 # Objectives with a closed-form optimum per profile (analytic_x); see analytic_x.
 ANALYTIC_OBJECTIVES = {
@@ -231,6 +237,49 @@ class JointMoveFamily:
         jerk = np.where(moving, np.maximum(accel_jerk, decel_jerk), 0.0)
         total = np.max(accel_time + cruise_time + decel_time, axis=1)
         return CandidatePeaks(velocity, acceleration, jerk, total)
+
+    def separable(self, objective: str) -> bool:
+        """Whether ``objective`` (with model fitness) splits into independent per-axis terms:
+        at a fixed duration each axis's variables change only that axis's peaks, and the
+        max-over-axes objectives are minimised by minimising every axis."""
+        return not self.variable_duration and objective in SEPARABLE_OBJECTIVES
+
+    @property
+    def axis_blocks(self) -> list[slice]:
+        """The decision variables of each axis."""
+        return [
+            slice(axis * self.per_axis, (axis + 1) * self.per_axis)
+            for axis in range(len(self.joint_names))
+        ]
+
+    def axis_fitness_function(self, objective: str) -> FitnessFunction:
+        """(n, dimension) candidates -> (n, n_axes): each axis's own term of ``objective``
+        (its peak |a| / a_max, peak |a| or peak |j| / j_max), or ``penalized(excess)`` when
+        that axis breaks one of its limits. For optimizers.minimize_separable."""
+        if not self.separable(objective):
+            raise ValueError(f"objective '{objective}' does not separate by axis here")
+        limits = self.limits
+
+        def axis_fitness(candidates: NDArray[np.float64]) -> NDArray[np.float64]:
+            peaks = self.peaks(np.atleast_2d(np.asarray(candidates, dtype=float)))
+            ratios = np.stack(
+                [
+                    ratio_to_limit(peaks.velocity, limits.max_velocity),
+                    ratio_to_limit(peaks.acceleration, limits.max_acceleration),
+                    ratio_to_limit(peaks.jerk, limits.max_jerk),
+                ]
+            )
+            excess = np.sum(np.maximum(ratios - (1.0 + LIMIT_TOLERANCE), 0.0), axis=0)
+            excess = np.where(np.all(np.isfinite(ratios), axis=0), excess, math.inf)
+            if objective == "peak_accel":
+                terms = peaks.acceleration
+            elif objective == "peak_accel_normalized":
+                terms = ratios[1]
+            else:
+                terms = ratios[2]
+            return np.where(excess > 0.0, penalized_rows(excess), terms)
+
+        return axis_fitness
 
     def fitness_function(
         self,

@@ -87,7 +87,7 @@ class Weights:
     duration: float = 0.0
 
 
-def _ratio(peaks: NDArray[np.float64], limits: NDArray[np.float64]) -> NDArray[np.float64]:
+def ratio_to_limit(peaks: NDArray[np.float64], limits: NDArray[np.float64]) -> NDArray[np.float64]:
     """peaks / limits, with an infinite limit (no limit: the trapezoid's jerk) giving 0."""
     with np.errstate(invalid="ignore", divide="ignore"):
         ratios = np.asarray(peaks, dtype=float) / limits
@@ -104,9 +104,9 @@ def limit_excess(
     """Total relative excess over the limits (0.0 when the candidate keeps all of them)."""
     ratios = np.concatenate(
         [
-            _ratio(peak_velocity, limits.max_velocity),
-            _ratio(peak_acceleration, limits.max_acceleration),
-            _ratio(peak_jerk, limits.max_jerk),
+            ratio_to_limit(peak_velocity, limits.max_velocity),
+            ratio_to_limit(peak_acceleration, limits.max_acceleration),
+            ratio_to_limit(peak_jerk, limits.max_jerk),
             [duration / limits.max_duration],
         ]
     )
@@ -125,8 +125,8 @@ def objective_value(
 ) -> float:
     """The named objective of a measurement (lower is better). Raises ValueError for an
     unknown name, or for 'residual_vibration' on a measurement that has none."""
-    acceleration_ratio = _ratio(measurement.peak_acceleration, limits.max_acceleration)
-    jerk_ratio = _ratio(measurement.peak_jerk, limits.max_jerk)
+    acceleration_ratio = ratio_to_limit(measurement.peak_acceleration, limits.max_acceleration)
+    jerk_ratio = ratio_to_limit(measurement.peak_jerk, limits.max_jerk)
     if name == "peak_accel":
         return _max_with_tie_break(measurement.peak_acceleration)
     if name == "peak_accel_normalized":
@@ -179,9 +179,9 @@ def limit_excesses(
     """
     ratios = np.concatenate(
         [
-            _ratio(peak_velocity, limits.max_velocity),
-            _ratio(peak_acceleration, limits.max_acceleration),
-            _ratio(peak_jerk, limits.max_jerk),
+            ratio_to_limit(peak_velocity, limits.max_velocity),
+            ratio_to_limit(peak_acceleration, limits.max_acceleration),
+            ratio_to_limit(peak_jerk, limits.max_jerk),
             (np.asarray(duration, dtype=float) / limits.max_duration)[:, None],
         ],
         axis=1,
@@ -207,8 +207,8 @@ def objective_values(
     peak_acceleration, peak_jerk: (n, n_joints) joint units; duration: (n,) s. Raises
     ValueError for a name not in :data:`BATCH_OBJECTIVES`.
     """
-    acceleration_ratio = _ratio(peak_acceleration, limits.max_acceleration)
-    jerk_ratio = _ratio(peak_jerk, limits.max_jerk)
+    acceleration_ratio = ratio_to_limit(peak_acceleration, limits.max_acceleration)
+    jerk_ratio = ratio_to_limit(peak_jerk, limits.max_jerk)
     duration = np.asarray(duration, dtype=float)
     if name == "peak_accel":
         return _max_with_tie_break_rows(np.asarray(peak_acceleration, dtype=float))
@@ -227,6 +227,18 @@ def objective_values(
     raise ValueError(
         f"objective '{name}' has no batch form; expected one of {', '.join(BATCH_OBJECTIVES)}"
     )
+
+
+def combine_axis_terms(terms: NDArray[np.float64]) -> float:
+    """The max-over-axes objective of one candidate from its per-axis terms (n_axes,), each
+    either an axis's own value or ``penalized(its excess)``: the same value objective_value
+    and penalized give the whole candidate (a candidate is infeasible when any axis is, and
+    its excess is the sum of the axes')."""
+    terms = np.asarray(terms, dtype=float)
+    infeasible = terms >= INFEASIBLE_OFFSET
+    if np.any(infeasible):
+        return penalized(float(np.sum(terms[infeasible] - INFEASIBLE_OFFSET)))
+    return float(np.max(terms) + TIE_BREAK * np.mean(terms))
 
 
 def penalized_rows(excess: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -32,6 +32,7 @@ Conventions shared by everything in this module:
 from __future__ import annotations
 
 import inspect
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal, Protocol, runtime_checkable
@@ -944,6 +945,107 @@ def minimize(
     return OptimizeResult(
         x=optimizer.best_x,
         fun=optimizer.best_fun,
+        nit=nit,
+        nfev=nfev,
+        history=np.asarray(history, dtype=np.float64),
+        stopped_by_callback=stopped,
+        message=message,
+    )
+
+
+def minimize_separable(
+    block_fun: Callable[[FloatArray], FloatArray],
+    combine: Callable[[FloatArray], float],
+    bounds: Bounds,
+    blocks: Sequence[slice],
+    *,
+    method: str = "rtppso",
+    rng: np.random.Generator,
+    budget: tuple[int, int] | None = None,
+    callback: Callable[[IterationInfo], bool | None] | None = None,
+    x0: ArrayLike | None = None,
+    options: Mapping[str, Any] | None = None,
+) -> OptimizeResult:
+    """Minimise an objective that separates into independent blocks of variables.
+
+    One optimiser per block (its own child of ``rng``) searches that block's box. Each
+    iteration every optimiser asks for ``population`` candidates; they are assembled into
+    ``population`` full candidates, evaluated once by ``block_fun`` ((n, d) -> (n, n_blocks):
+    each block's own fitness) and each optimiser is told its column. So every full evaluation
+    serves every block: with 4 axes, a 7 x 9 budget gives each axis the 63 evaluations a joint
+    search would have to share among all of them. Use it only when the objective really is a
+    monotone combination of independent per-block terms (e.g. a per-axis profile judged on
+    its own peaks).
+
+    ``combine`` maps the blocks' own values (n_blocks,) to the full objective's value; the
+    result is the concatenation of the blocks' bests with ``combine`` of their best values,
+    so no extra evaluation is spent: nfev is exactly ``population * iterations``.
+    """
+    if budget is None:
+        budget = (PAPER_POPULATION, PAPER_ITERATIONS)
+    if not isinstance(budget, tuple | list) or len(budget) != 2:
+        raise OptimizerError(f"budget must be a (population, iterations) pair, got {budget!r}")
+    population = _check_positive_int(
+        "budget population", budget[0], minimum=2 if method == "ga" else 1
+    )
+    iterations = _check_positive_int("budget iterations", budget[1])
+    lower, upper = _as_bounds(bounds)
+    covered = np.zeros(lower.size, dtype=int)
+    for block in blocks:
+        covered[block] += 1
+    if not np.all(covered == 1):
+        raise OptimizerError("blocks must cover every variable exactly once")
+    seeds = None if x0 is None else np.atleast_2d(np.asarray(x0, dtype=float))
+    children = rng.spawn(len(blocks))
+    optimizers = [
+        _build_optimizer(
+            method,
+            np.column_stack([lower[block], upper[block]]),
+            child,
+            population,
+            iterations,
+            None if seeds is None else seeds[:, block],
+            options,
+        )
+        for block, child in zip(blocks, children, strict=True)
+    ]
+    history: list[float] = []
+    nfev = 0
+    stopped = False
+    best_x = np.empty(lower.size)
+    best_fun = math.inf
+    for _ in range(iterations):
+        asked = [optimizer.ask() for optimizer in optimizers]
+        candidates = np.empty((asked[0].shape[0], lower.size))
+        for block, part in zip(blocks, asked, strict=True):
+            candidates[:, block] = part
+        values = np.asarray(block_fun(candidates.copy()), dtype=float)
+        if values.shape != (candidates.shape[0], len(blocks)):
+            raise OptimizerError(
+                f"block_fun must return shape {(candidates.shape[0], len(blocks))}, "
+                f"got {values.shape}"
+            )
+        for column, (optimizer, part) in enumerate(zip(optimizers, asked, strict=True)):
+            optimizer.tell(part, values[:, column])
+        nfev += candidates.shape[0]
+        for block, optimizer in zip(blocks, optimizers, strict=True):
+            best_x[block] = optimizer.best_x
+        best_fun = float(combine(np.array([optimizer.best_fun for optimizer in optimizers])))
+        history.append(best_fun)
+        if callback is not None and callback(
+            IterationInfo(optimizers[0].iteration, best_x.copy(), best_fun, nfev)
+        ):
+            stopped = True
+            break
+    nit = optimizers[0].iteration
+    message = (
+        f"stopped by callback after {nit} of {iterations} iterations"
+        if stopped
+        else f"completed {nit} iterations ({nfev} evaluations, {len(blocks)} blocks)"
+    )
+    return OptimizeResult(
+        x=best_x.copy(),
+        fun=best_fun,
         nit=nit,
         nfev=nfev,
         history=np.asarray(history, dtype=np.float64),

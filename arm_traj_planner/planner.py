@@ -32,9 +32,10 @@ from .kinematics import GantryKinematics, JointLimits
 from .objectives import (
     Evaluator,
     Weights,
+    combine_axis_terms,
     penalized,
 )
-from .optimizers import IterationInfo, minimize
+from .optimizers import IterationInfo, minimize, minimize_separable
 from .path_family import PathMoveFamily
 from .paths import ArcPath, LinePath, PathError
 from .profiles import InfeasibleError, ProfileError
@@ -474,16 +475,37 @@ def _optimize(
         cancelled = bool(should_stop and should_stop())
         return cancelled
 
-    result = minimize(
-        fitness_of,
-        family.bounds,
-        method=resolved.optimizer,
-        rng=rng,
-        budget=(config.optimizer_particles, config.optimizer_iterations),
-        callback=on_iteration,
-        x0=np.array(seeds) if seeds else None,
-        options=options,
-    )
+    budget = (config.optimizer_particles, config.optimizer_iterations)
+    x0 = np.array(seeds) if seeds else None
+    if (
+        config.optimizer_separable
+        and resolved.fitness == "model"
+        and isinstance(family, JointMoveFamily)
+        and family.separable(resolved.objective)
+    ):
+        result = minimize_separable(
+            family.axis_fitness_function(resolved.objective),
+            combine_axis_terms,
+            family.bounds,
+            family.axis_blocks,
+            method=resolved.optimizer,
+            rng=rng,
+            budget=budget,
+            callback=on_iteration,
+            x0=x0,
+            options=options,
+        )
+    else:
+        result = minimize(
+            fitness_of,
+            family.bounds,
+            method=resolved.optimizer,
+            rng=rng,
+            budget=budget,
+            callback=on_iteration,
+            x0=x0,
+            options=options,
+        )
     if cancelled:
         raise Cancelled("planning was cancelled before the optimiser finished")
     best_x, best_fitness = np.asarray(result.x, dtype=float), float(result.fun)

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import itertools
 import math
 import sys
 import time
@@ -102,10 +103,19 @@ def baseline_outcome(request: PlanRequest, config: PlannerConfig) -> Outcome:
 
 
 def run_ours(
-    method: str, budget: tuple[int, int], seeds: int, seeded: bool, **fields: object
+    method: str,
+    budget: tuple[int, int],
+    seeds: int,
+    seeded: bool,
+    separable: bool = False,
+    **fields: object,
 ) -> list[Outcome]:
-    """``seeds`` plans of the default move with one of our optimisers (seeds 1..n)."""
-    config = bench_config(budget, seeded=seeded)
+    """``seeds`` plans of the default move with one of our optimisers (seeds 1..n).
+
+    separable=False is the paper's formulation (one swarm over every axis's variables);
+    True is the product default where the objective allows it (one swarm per axis, every
+    evaluation serving all four)."""
+    config = bench_config(budget, seeded=seeded, optimizer_separable=separable)
     return [
         _outcome_of_plan(default_request(optimizer=method, seed=seed, **fields), config)
         for seed in range(1, seeds + 1)
@@ -161,11 +171,16 @@ def section_quality(seeds: int) -> None:
     ratio = analytic.peak_acceleration / reference
     rows.append(["analytic (closed form)", *[fmt(r, 5) for r in ratio], fmt(ratio.max(), 5), "-"])
     for budget in (PAPER_BUDGET, LARGE_BUDGET):
-        for seeded in (True, False):
-            outcomes = run_ours("rtppso", budget, seeds, seeded)
+        for seeded, separable in ((True, True), (False, False), (False, True)):
+            outcomes = run_ours("rtppso", budget, seeds, seeded, separable)
             ratios = np.array([o.peak_acceleration / reference for o in outcomes])
             within = float(np.mean(np.all(ratios <= 1.01, axis=1)))
-            label = f"rtppso {'seeded (default)' if seeded else 'unseeded'} {budget[0]}x{budget[1]}"
+            kind = (
+                "seeded (default)"
+                if seeded
+                else "unseeded, " + ("per-axis swarms" if separable else "one swarm")
+            )
+            label = f"rtppso {kind} {budget[0]}x{budget[1]}"
             rows.append(
                 [
                     label,
@@ -209,14 +224,15 @@ def section_cycloidal(seeds: int) -> None:
     print("          minimises; the other axes are only pulled by the 1e-3 mean tie-break)")
     print(f"ratio: max_i(a_i/amax_i) / normalised optimum, median [IQR] over {seeds} seeds")
     rows = []
-    for budget in ((30, 50), PAPER_BUDGET):
+    for separable, budget in itertools.product((False, True), ((30, 50), PAPER_BUDGET)):
         for method in OUR_OPTIMIZERS:
-            outcomes = run_ours(method, budget, seeds, False, profile="cycloidal")
+            outcomes = run_ours(method, budget, seeds, False, separable, profile="cycloidal")
             per_axis = np.array([o.peak_acceleration / reference for o in outcomes])
             normalised = np.array([np.max(o.peak_acceleration / a_max) for o in outcomes])
             normalised_ratio = normalised / reference_max
             rows.append(
                 [
+                    "per-axis swarms" if separable else "one swarm (paper)",
                     f"{budget[0]}x{budget[1]}",
                     method,
                     f"{np.mean(np.all(per_axis <= 1 + WITHIN, axis=1)):.0%}",
@@ -226,7 +242,15 @@ def section_cycloidal(seeds: int) -> None:
                 ]
             )
     print_table(
-        ["budget", "optimizer", "per-axis", "norm-max", "ratio (norm-max)", "worst axis ratio"],
+        [
+            "search",
+            "budget",
+            "optimizer",
+            "per-axis",
+            "norm-max",
+            "ratio (norm-max)",
+            "worst axis ratio",
+        ],
         rows,
     )
     print("target: >= 95 % at 30x50 (7x9 reported as it is)")
@@ -317,7 +341,7 @@ def impact_table(seeds: int, objective: str) -> None:
             add(f"pyswarms GlobalBestPSO {budget[0]}x{budget[1]}", swarm)
         add(
             f"rtppso seeded (default) {budget[0]}x{budget[1]}",
-            run_ours("rtppso", budget, seeds, True, objective=objective),
+            run_ours("rtppso", budget, seeds, True, True, objective=objective),
         )
         sentences += _compare_rtppso_pso(results, normalised, "norm impact", budget)
     with contextlib.suppress(ImportError):
@@ -393,7 +417,7 @@ def time_table(seeds: int) -> None:
             add(f"pyswarms GlobalBestPSO {budget[0]}x{budget[1]}", swarm)
         add(
             f"rtppso seeded (default) {budget[0]}x{budget[1]}",
-            run_ours("rtppso", budget, seeds, True, **fields),
+            run_ours("rtppso", budget, seeds, True, True, **fields),
         )
         sentences += _compare_rtppso_pso(results, lambda o: o.duration, "duration", budget)
     try:

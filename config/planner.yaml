@@ -29,6 +29,7 @@ planner:
     weight_duration: 0.0
     optimizer_seed_closed_form: true   # start from the closed-form optimum where one exists
     optimizer_seed_baseline: true      # and from the baseline, so a result is never worse
+    optimizer_separable: true          # per-axis swarms when the objective separates by axis
     # fitness: sim - candidates are measured on the arms in these namespaces, in parallel.
     sim_namespaces: ["/"]
     sim_timeout: 5.0             # s an arm may stay silent before SIMULATOR_UNAVAILABLE
