@@ -303,9 +303,15 @@ class MultiSegmentTrajectory:
             np.searchsorted(self.start_times, flat, side="right") - 1, 0, len(self.pieces) - 1
         )
         outputs = [np.empty((flat.size, NUM_JOINTS)) for _ in range(4)]
+        last = len(self.pieces) - 1
         for k in np.unique(piece_index):
             mask = piece_index == k
-            piece_state = self.pieces[k].state_at(flat[mask] - self.start_times[k])
+            local = flat[mask] - self.start_times[k]
+            if k == last:
+                # At and after the end, exactly the last piece's end (at rest), not a
+                # round-off short of it (start_times + duration need not sum exactly).
+                local = np.where(flat[mask] >= self.duration, self.pieces[k].duration, local)
+            piece_state = self.pieces[k].state_at(local)
             for output, value in zip(outputs, piece_state, strict=True):
                 output[mask] = value
         if t_array.ndim == 0:

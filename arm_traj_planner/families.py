@@ -41,7 +41,15 @@ from .objectives import (
     ratio_to_limit,
     trajectory_fitness_function,
 )
-from .profiles import AxisLimits, Cycloidal, DoubleS, InfeasibleError, Profile1D, shortest_duration
+from .profiles import (
+    ULP_NUDGES,
+    AxisLimits,
+    Cycloidal,
+    DoubleS,
+    InfeasibleError,
+    Profile1D,
+    shortest_duration,
+)
 from .trajectory import JointSpaceTrajectory
 
 DEFAULT_WEIGHTS = Weights()
@@ -55,11 +63,12 @@ BASELINE_JERK_SHARE = 0.5
 
 # Box of each normalised variable. The margins keep every phase a little longer than zero, so
 # a decoded profile is never degenerate by accident.
-U_ACCEL_BOUNDS = (0.01, 0.99)
-U_CRUISE_BOUNDS = (0.0, 0.98)
+U_ACCEL_BOUNDS = (1e-3, 1.0 - 1e-3)
+U_CRUISE_BOUNDS = (0.0, 1.0 - 1e-3)
 JERK_SHARE_BOUNDS = (0.0, 1.0)
 
 PARAMETERS_PER_AXIS = {"scurve": 3, "trapezoid": 2, "cycloidal": 2}
+MIN_DURATION = 1e-3  # s: the shortest trajectory planned (for moves that do not move)
 
 # Objectives that are a monotone combination (max plus a small mean) of per-axis terms, each
 # depending only on that axis's own variables at a fixed duration.
@@ -98,11 +107,29 @@ class CandidatePeaks:
     duration: NDArray[np.float64]
 
 
+def _fit_decel_times(
+    duration: NDArray[np.float64], accel_time: NDArray[np.float64], decel_time: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """profiles._fit_decel_time elementwise (the same ulp nudges, so values stay identical)."""
+    for _ in range(ULP_NUDGES):
+        excess = accel_time + decel_time - duration
+        over = (excess > 0.0) & (decel_time > 0.0)
+        lowered = np.maximum(0.0, np.nextafter(decel_time - excess, 0.0))
+        decel_time = np.where(over, lowered, decel_time)
+    return decel_time
+
+
 def _cruise_times(
     duration: NDArray[np.float64], accel_time: NDArray[np.float64], decel_time: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    """profiles._cruise_time elementwise: Tv = max(0, T - Ta - Td), s."""
-    return np.maximum(0.0, duration - accel_time - decel_time)
+    """profiles._cruise_time elementwise: Tv = max(0, T - Ta - Td) with the same ulp nudges."""
+    cruise_time = np.maximum(0.0, duration - accel_time - decel_time)
+    for _ in range(ULP_NUDGES):
+        excess = accel_time + cruise_time + decel_time - duration
+        over = (excess > 0.0) & (cruise_time > 0.0)
+        lowered = np.maximum(0.0, np.nextafter(cruise_time - excess, 0.0))
+        cruise_time = np.where(over, lowered, cruise_time)
+    return cruise_time
 
 
 @dataclass(frozen=True)
@@ -130,6 +157,9 @@ class JointMoveFamily:
             shortest_duration(float(q0), float(q1), limits, self.profile)
             for q0, q1, limits in zip(self.start, self.goal, self.axis_limits, strict=True)
         )
+        # A move where no axis moves could take no time at all, but a trajectory needs a
+        # duration > 0 to be sampled and sent.
+        shortest = max(shortest, min(MIN_DURATION, self.max_duration))
         object.__setattr__(self, "shortest", shortest)
         if shortest > self.max_duration * (1.0 + 1e-9):
             raise InfeasibleError(
@@ -171,7 +201,10 @@ class JointMoveFamily:
         if not self.variable_duration:
             return self.max_duration
         u_duration = float(np.clip(x[-1], 0.0, 1.0))
-        return self.shortest + u_duration * (self.max_duration - self.shortest)
+        # min(): shortest + 1 * (max - shortest) can round an ulp above max_duration.
+        return min(
+            self.shortest + u_duration * (self.max_duration - self.shortest), self.max_duration
+        )
 
     def decode(self, x: NDArray[np.float64]) -> JointSpaceTrajectory:
         """The trajectory of decision vector ``x`` (clipped into the box)."""
@@ -196,7 +229,10 @@ class JointMoveFamily:
         X = np.clip(X, bounds[:, 0], bounds[:, 1])
         n = X.shape[0]
         if self.variable_duration:
-            duration = self.shortest + X[:, -1] * (self.max_duration - self.shortest)
+            duration = np.minimum(
+                self.shortest + np.clip(X[:, -1], 0.0, 1.0) * (self.max_duration - self.shortest),
+                self.max_duration,
+            )
         else:
             duration = np.full(n, float(self.max_duration))
         joints = len(self.joint_names)
@@ -222,8 +258,9 @@ class JointMoveFamily:
         decel_fraction = (1.0 - u_accel) * (1.0 - blocks[:, :, 1])
         jerk_share = blocks[:, :, 2] if self.profile == "scurve" else np.zeros_like(u_accel)
         accel_time = u_accel * T
-        decel_time = decel_fraction * T
-        cruise_time = _cruise_times(np.broadcast_to(T, u_accel.shape), accel_time, decel_time)
+        full_duration = np.broadcast_to(T, u_accel.shape)
+        decel_time = _fit_decel_times(full_duration, accel_time, decel_fraction * T)
+        cruise_time = _cruise_times(full_duration, accel_time, decel_time)
         accel_jerk_time = jerk_share * 0.5 * accel_time
         decel_jerk_time = jerk_share * 0.5 * decel_time
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -387,14 +424,10 @@ class JointMoveFamily:
         if self.profile != "cycloidal":
             axis_limits = limits if self.profile == "scurve" else _without_jerk(limits)
             return self.encode_axis(DoubleS.synchronized(q0, q1, axis_limits, duration))
-        best_u, best_ratio = np.array([0.5, 0.0]), math.inf
-        for u_accel in np.linspace(*U_ACCEL_BOUNDS, 25):
-            for u_cruise in np.linspace(*U_CRUISE_BOUNDS, 25):
-                u = np.array([u_accel, u_cruise])
-                ratio = _limit_ratio(self._axis_profile(q0, q1, duration, u), limits, True)
-                if ratio < best_ratio:
-                    best_u, best_ratio = u, ratio
-        return best_u
+        # The shortest cycloidal shape stretched to T: its peaks scale by (T_min/T)^k <= 1.
+        fastest = Cycloidal.time_optimal(q0, q1, limits)
+        accel_end, cruise_end = fastest.accel_end, fastest.cruise_end
+        return np.array([accel_end, (cruise_end - accel_end) / (1.0 - accel_end)])
 
     def analytic_x(self, objective: str) -> NDArray[np.float64] | None:
         """The closed-form optimum of ``objective`` for this profile, or None where there is none.

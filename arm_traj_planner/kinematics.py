@@ -115,6 +115,9 @@ class GantryKinematics:
         return joints, first, second, third
 
 
+POSITION_TOLERANCE = 1e-9  # m or rad, as the planner's own check of start and goal
+
+
 @dataclass(frozen=True)
 class LimitViolation:
     """First sample outside the joint position limits."""
@@ -174,14 +177,17 @@ class JointLimits:
         object.__setattr__(self, "lower", lower_array)
         object.__setattr__(self, "upper", upper_array)
 
-    def check_path(self, joint_positions: ArrayLike) -> LimitViolation | None:
+    def check_path(
+        self, joint_positions: ArrayLike, tolerance: float = POSITION_TOLERANCE
+    ) -> LimitViolation | None:
         """First sample (in row order) of ``joint_positions`` (N, 4) outside the limits, or None.
 
         Within a row the lowest joint column is reported first. Non-finite values count as
-        violations.
+        violations. ``tolerance`` (m or rad) absorbs round-off: an arc ending exactly on a
+        limit evaluates a few 1e-17 beyond it.
         """
         positions = _as_quad(joint_positions, "joint_positions").reshape(-1, NUM_JOINTS)
-        outside = ~((positions >= self.lower) & (positions <= self.upper))
+        outside = ~((positions >= self.lower - tolerance) & (positions <= self.upper + tolerance))
         rows = np.flatnonzero(outside.any(axis=1))
         if rows.size == 0:
             return None

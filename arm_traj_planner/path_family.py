@@ -154,10 +154,19 @@ class PathMoveFamily:
     def duration_of(self, x: FloatArray) -> float:
         if not self.variable_duration:
             return self.max_duration
-        return self.shortest + float(np.clip(x[-1], 0, 1)) * (self.max_duration - self.shortest)
+        # min(): shortest + 1 * (max - shortest) can round an ulp above max_duration.
+        stretch = float(np.clip(x[-1], 0, 1)) * (self.max_duration - self.shortest)
+        return min(self.shortest + stretch, self.max_duration)
 
     def segment_durations(self, duration: float) -> FloatArray:
-        return duration * self._shares
+        """Each segment's share of ``duration`` (s); their sum never exceeds it (the last
+        share is lowered by ulps where the rounded products add up to more)."""
+        durations = duration * self._shares
+        for _ in range(8):
+            if float(np.sum(durations)) <= duration:
+                break
+            durations[-1] = np.nextafter(durations[-1], 0.0)
+        return durations
 
     def decode(self, x: FloatArray) -> PathCandidate:
         x = np.clip(np.asarray(x, dtype=float), self.bounds[:, 0], self.bounds[:, 1])

@@ -33,6 +33,7 @@ from .objectives import (
     Evaluator,
     Weights,
     combine_axis_terms,
+    limit_excess,
     penalized,
 )
 from .optimizers import IterationInfo, minimize, minimize_separable
@@ -334,6 +335,31 @@ def _cartesian_segments(
     return tuple(segments)
 
 
+class LimitBreach(PlanningError):
+    """The planner produced a trajectory that breaks a limit: a bug, never sent to the arm."""
+
+    code = ResultCode.INTERNAL_ERROR
+
+
+def _refuse_limit_breaking(trajectory: Any, family: JointMoveFamily | PathMoveFamily) -> None:
+    """The last line of defence: whatever path led here (baseline, closed form, optimiser,
+    fallback), a trajectory whose planned peaks or duration break a limit is not returned."""
+    limits = family.limits
+    excess = limit_excess(
+        trajectory.peak_velocity,
+        trajectory.peak_acceleration,
+        trajectory.peak_jerk,
+        trajectory.duration,
+        limits,
+    )
+    if excess > 0.0 or trajectory.duration > limits.max_duration:
+        raise LimitBreach(
+            "internal error: the planned trajectory breaks a limit (total relative excess "
+            f"{excess:.3g}, duration {trajectory.duration!r} s for {limits.max_duration!r} s); "
+            "it was not sent. Please report this request."
+        )
+
+
 def plan(
     request: PlanRequest,
     config: cfg.PlannerConfig | None = None,
@@ -415,6 +441,7 @@ def plan(
         )
 
     trajectory = family.decode(best_x)
+    _refuse_limit_breaking(trajectory, family)
     samples = sample(trajectory, config.sample_rate_hz)
     return PlanResult(
         trajectory=trajectory,

@@ -487,7 +487,7 @@ class DoubleS:
             if not 0.0 <= share <= 1.0:
                 raise ProfileError(f"{name} must be in [0, 1], got {share!r}")
         accel_time = accel_fraction * duration
-        decel_time = decel_fraction * duration
+        decel_time = _fit_decel_time(duration, accel_time, decel_fraction * duration)
         # The cruise takes whatever is left so the durations add up to T to round-off.
         cruise_time = _cruise_time(duration, accel_time, decel_time)
         return cls(
@@ -643,13 +643,31 @@ class DoubleS:
         return cls._symmetric(q0, q1, ramp_time, jerk_time, cruise_time)
 
 
-def _cruise_time(duration: float, accel_time: float, decel_time: float) -> float:
-    """Cruise time Tv = duration - Ta - Td >= 0, s.
+ULP_NUDGES = 4  # a rounded sum is at most a few ulps off; never loop further
 
-    The floating-point sum Ta + Tv + Td (DoubleS.duration) then equals ``duration`` to an ulp
-    or two; it cannot always be made bit-exact because the sum is rounded twice.
-    """
-    return max(0.0, duration - accel_time - decel_time)
+
+def _fit_decel_time(duration: float, accel_time: float, decel_time: float) -> float:
+    """Td lowered by ulps where Ta + Td rounds above ``duration`` (fractions summing to 1)."""
+    for _ in range(ULP_NUDGES):
+        excess = accel_time + decel_time - duration
+        if excess <= 0.0 or decel_time <= 0.0:
+            break
+        # The excess is a few ulps of the sum, far more than one ulp of a short phase.
+        decel_time = max(0.0, math.nextafter(decel_time - excess, 0.0))
+    return decel_time
+
+
+def _cruise_time(duration: float, accel_time: float, decel_time: float) -> float:
+    """Cruise time Tv = duration - Ta - Td >= 0, s, lowered by ulps where needed so that the
+    floating-point sum Ta + Tv + Td (DoubleS.duration) never exceeds ``duration``: a move
+    must end within its time budget exactly, not to round-off."""
+    cruise_time = max(0.0, duration - accel_time - decel_time)
+    for _ in range(ULP_NUDGES):
+        excess = accel_time + cruise_time + decel_time - duration
+        if excess <= 0.0 or cruise_time <= 0.0:
+            break
+        cruise_time = max(0.0, math.nextafter(cruise_time - excess, 0.0))
+    return cruise_time
 
 
 def _least_jerk_time(ramp_time: float, cruise_speed: float, j_max: float) -> float:

@@ -1,0 +1,686 @@
+"""Issue 6: random-move property checks of :func:`arm_traj_planner.planner.plan`.
+
+    python bench/fuzz.py --cases 1000000 [--workers 2] [--seed 6] [--time-limit S]
+    python bench/fuzz.py --seed 6 --case 1234        # replay one case, print its request
+
+One generator (:func:`make_case`) and one checker (:func:`run_case`) serve both this bench and
+``test/test_fuzz.py``, which loads this file by path (``bench/`` is not a package). Case ``i``
+of seed ``s`` depends on ``(s, i)`` only (``np.random.default_rng([s, i])``), so any violation
+is reproduced by its two numbers, whatever the worker count or the order of the run.
+
+Moves: joint moves with every profile (scurve, trapezoid, cycloidal), Cartesian lines and arcs
+and multi-segment paths (scurve only, as the planner requires); optimisers none, analytic (joint
+moves, objectives with a closed form), pso, rtppso, rtppso_literal and ga with small budgets,
+seeded from the closed form and baseline or not; a few objectives besides the default.
+
+Checks on every planned result (trajectory evaluated at 1 kHz plus its exact end):
+
+- ``start_exact``/``end_exact``: joint positions (joint moves) or the tool pose through
+  ``GantryKinematics(tool_offset).joints_to_pose`` (Cartesian) equal the request's start/goal
+  to 1e-12;
+- ``velocity``/``acceleration``/``jerk``: |v|, |a|, |j| <= limit * (1 + 1e-9) (no jerk
+  check for the trapezoid, which has no jerk limit);
+- ``accel_continuity`` (every jerk-limited profile: S-curves and cycloidal, all Cartesian
+  moves): |a(t_k+1) - a(t_k)| <= j_max (t_k+1 - t_k) (1 + 1e-6);
+- ``duration``: duration <= max_duration (exactly); ``duration_overrun`` counts the subset
+  that exceeds it by more than round-off (relative 1e-12), to tell a real overrun apart;
+- ``rest_at_ends``: velocity and acceleration exactly 0 at t = 0 and t = duration (trajectory
+  and the published samples);
+- ``positions``: every 1 kHz sample within the position limits (+- 1e-9, the planner's own
+  tolerance);
+- ``samples``: published sample times strictly increasing from 0 to the duration.
+
+Checks on refusals:
+
+- ``infeasible_claim``: Infeasible only with shortest_duration > max_duration; the same
+  request re-planned with max_duration = shortest_duration (1 + 1e-6) must then succeed
+  (``infeasible_not_reachable`` otherwise) and that near-limit result passes every check above;
+- ``false_out_of_limits``/``missed_out_of_limits``: OutOfLimits only when the path leaves the
+  box; the oracle is independent of the planner's geometry code (own line and circle-through-
+  three-points formulas, 4001 points per segment) and says "clearly in" or "clearly out" only
+  with a 1e-6 margin; between, either answer is accepted;
+- ``unexpected_error``: any other exception (InvalidRequest on a request the generator made
+  valid, internal errors). ``analytic`` without a closed form on a particular move (the
+  closed-form profile of some axis breaks another limit) is counted, not a violation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import multiprocessing
+import sys
+import time
+import traceback
+from collections import Counter
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from arm_traj_planner.config import PlannerConfig, build_config
+from arm_traj_planner.families import ANALYTIC_OBJECTIVES
+from arm_traj_planner.kinematics import GantryKinematics
+from arm_traj_planner.planner import (
+    Infeasible,
+    InvalidRequest,
+    OutOfLimits,
+    PlanRequest,
+    PlanResult,
+    plan,
+)
+
+FloatArray = NDArray[np.float64]
+
+DEFAULT_SEED = 6
+CHECK_RATE_HZ = 1000.0
+LIMIT_RTOL = 1e-9
+CONTINUITY_RTOL = 1e-6
+END_ATOL = 1e-12
+POSITION_TOL = 1e-9  # planner.POSITION_TOLERANCE: round-off at a limit is not a violation
+ORACLE_MARGIN = 1e-6  # the box oracle's undecided band, m or rad
+ORACLE_SAMPLES = 4001
+INFEASIBLE_RETRY_FACTOR = 1.0 + 1e-6
+DURATION_ROUND_OFF = 1e-12  # duration_overrun: beyond round-off (duration itself is exact)
+
+#: The default mix (fractions of cases) of bench and test: joint moves are ~10x cheaper to
+#: plan than Cartesian ones (pattern search over the lambda shape), so they dominate.
+DEFAULT_MIX: dict[str, float] = {
+    "joint": 0.85,
+    "line": 0.065,
+    "arc": 0.065,
+    "path": 0.02,
+}
+PROFILES = ("scurve", "trapezoid", "cycloidal")
+SWARMS = ("pso", "rtppso", "rtppso_literal", "ga")
+#: Small optimiser budgets (particles, iterations) and whether the swarm is seeded with the
+#: closed form / baseline (unseeded swarms exercise the "no feasible candidate" fallback).
+BUDGETS: tuple[tuple[int, int, bool], ...] = ((4, 3, True), (3, 2, False), (5, 4, True))
+
+CHECKS = (
+    "start_exact",
+    "end_exact",
+    "velocity",
+    "acceleration",
+    "jerk",
+    "accel_continuity",
+    "duration",
+    "duration_overrun",
+    "rest_at_ends",
+    "positions",
+    "samples",
+    "infeasible_claim",
+    "infeasible_not_reachable",
+    "false_out_of_limits",
+    "missed_out_of_limits",
+    "unexpected_error",
+)
+OUTCOMES = ("planned", "infeasible", "out_of_limits", "analytic_unavailable", "error")
+
+
+@dataclass(frozen=True)
+class Case:
+    """One generated request and what the oracle knows about it."""
+
+    seed: int
+    index: int
+    kind: str  # joint/<profile>, line, arc, path
+    request: PlanRequest
+    budget: tuple[int, int, bool]
+    box: str  # "in", "out" or "edge" (oracle undecided)
+
+
+@dataclass
+class Outcome:
+    """What happened to one case: its outcome and the checks it broke (with details)."""
+
+    case: Case
+    outcome: str
+    violations: dict[str, str] = field(default_factory=dict)
+
+
+# ---------------------------------------------------------------------------------- generator
+
+
+def _configs() -> dict[tuple[int, int, bool], PlannerConfig]:
+    return {
+        budget: build_config(
+            {
+                "optimizer_particles": budget[0],
+                "optimizer_iterations": budget[1],
+                "optimizer_seed_closed_form": budget[2],
+                "optimizer_seed_baseline": budget[2],
+            }
+        )
+        for budget in BUDGETS
+    }
+
+
+CONFIGS = _configs()
+BASE = PlannerConfig()
+LOW = np.array(BASE.position_min)
+HIGH = np.array(BASE.position_max)
+KINEMATICS = GantryKinematics(BASE.tool_offset)
+
+
+def _kind_of(u: float, mix: dict[str, float]) -> str:
+    total = sum(mix.values())
+    edge = 0.0
+    for kind, weight in mix.items():
+        edge += weight / total
+        if u < edge:
+            return kind
+    return next(reversed(mix))
+
+
+def _point_in_box(rng: np.random.Generator, low: FloatArray, high: FloatArray) -> FloatArray:
+    """Uniform in the box, with some coordinates on a limit or just outside it."""
+    point = rng.uniform(low, high)
+    roll = rng.random()
+    if roll < 0.05:  # one coordinate exactly on a limit
+        axis = int(rng.integers(low.size))
+        point[axis] = (low if rng.random() < 0.5 else high)[axis]
+    elif roll < 0.08:  # one coordinate outside, by up to 1 cm (or 0.05 rad)
+        axis = int(rng.integers(low.size))
+        excess = rng.uniform(1e-5, 1e-2 if axis < 3 else 5e-2)
+        point[axis] = low[axis] - excess if rng.random() < 0.5 else high[axis] + excess
+    return point
+
+
+def _optimizer_and_objective(
+    rng: np.random.Generator, joint: bool, profile: str
+) -> tuple[str, str]:
+    roll = rng.random()
+    if roll < 0.25:
+        optimizer = "none"
+    elif roll < 0.4 and joint:
+        optimizer = "analytic"
+    else:
+        optimizer = SWARMS[int(rng.integers(len(SWARMS)))]
+    objective = "peak_accel_normalized"
+    if rng.random() < 0.25:
+        choices = ["peak_accel", "peak_jerk", "duration", "weighted"]
+        if optimizer == "analytic":
+            choices = [c for c in ANALYTIC_OBJECTIVES[profile] if c != objective]
+        elif profile == "trapezoid":
+            choices.remove("peak_jerk")
+        objective = choices[int(rng.integers(len(choices)))]
+    return optimizer, objective
+
+
+def _arc_via(rng: np.random.Generator, p0: FloatArray, p1: FloatArray) -> FloatArray:
+    """A via point off the chord p0-p1 (never collinear): the midpoint pushed sideways."""
+    chord = p1 - p0
+    length = float(np.linalg.norm(chord))
+    if length < 1e-3:
+        # Start and end (nearly) coincide: not an arc the planner can define. Make the end
+        # differ; the caller re-reads p1.
+        raise ValueError("chord too short")
+    direction = chord / length
+    side = rng.normal(size=3)
+    side -= side.dot(direction) * direction
+    side /= np.linalg.norm(side)
+    bulge = rng.uniform(0.1, 1.0) * length / 2
+    along = rng.uniform(-0.3, 0.3) * length / 2
+    return (p0 + p1) / 2 + along * direction + bulge * side
+
+
+def _tool_pose(rng: np.random.Generator) -> FloatArray:
+    """A tool pose whose joints are mostly, not always, inside the box."""
+    return _point_in_box(rng, LOW, HIGH)
+
+
+def make_case(seed: int, index: int, mix: dict[str, float] | None = None) -> Case:
+    """Case ``index`` of run ``seed``: depends on these two numbers (and the mix) only."""
+    rng = np.random.default_rng([seed, index])
+    kind = _kind_of(float(rng.random()), mix or DEFAULT_MIX)
+    budget = BUDGETS[int(rng.integers(len(BUDGETS)))]
+    planner_seed = int(rng.integers(1, 2**31))
+    max_duration = float(rng.uniform(0.2, 5.0))
+    if kind == "joint":
+        profile = PROFILES[int(rng.integers(len(PROFILES)))]
+        start = _point_in_box(rng, LOW, HIGH)
+        goal = _point_in_box(rng, LOW, HIGH)
+        roll = rng.random()
+        if roll < 0.1:  # some axes do not move
+            still = rng.random(4) < 0.5
+            goal[still] = start[still]
+        elif roll < 0.12:  # nothing moves
+            goal = start.copy()
+        elif roll < 0.2:  # a tiny move
+            goal = np.clip(start + rng.normal(0, 1e-4, 4), LOW, HIGH)
+        optimizer, objective = _optimizer_and_objective(rng, True, profile)
+        request = PlanRequest(
+            start=_floats(start),
+            goal=_floats(goal),
+            motion="joint",
+            max_duration=max_duration,
+            profile=profile,
+            optimizer=optimizer,
+            objective=objective,
+            seed=planner_seed,
+        )
+        return Case(seed, index, f"joint/{profile}", request, budget, _joint_box(start, goal))
+
+    optimizer, objective = _optimizer_and_objective(rng, False, "scurve")
+    start = _tool_pose(rng)
+    if kind == "path":
+        count = int(rng.integers(2, 4))
+        kinds, ends, vias = [], [], []
+        previous = start
+        for _ in range(count):
+            end = _tool_pose(rng)
+            if rng.random() < 0.5:
+                while np.linalg.norm(end[:3] - previous[:3]) < 1e-2:
+                    end = _tool_pose(rng)
+                kinds.append("arc")
+                vias.append(_arc_via(rng, previous[:3], end[:3]))
+            else:
+                kinds.append("line")
+            ends.append(end)
+            previous = end
+        max_duration = float(rng.uniform(0.5, 10.0))
+        request = PlanRequest(
+            start=_floats(start),
+            motion="path",
+            segment_motions=tuple(kinds),
+            waypoints=_floats(np.concatenate(ends)),
+            via=_floats(np.concatenate(vias)) if vias else (),
+            max_duration=max_duration,
+            optimizer=optimizer,
+            objective=objective,
+            seed=planner_seed,
+        )
+        segments = [
+            (k, s, e, v)
+            for k, s, e, v in zip(
+                kinds, [start, *ends[:-1]], ends, _vias_in_order(kinds, vias), strict=True
+            )
+        ]
+        return Case(seed, index, "path", request, budget, _cartesian_box(segments))
+
+    goal = _tool_pose(rng)
+    via: FloatArray | None = None
+    if kind == "arc":
+        while np.linalg.norm(goal[:3] - start[:3]) < 1e-2:
+            goal = _tool_pose(rng)
+        via = _arc_via(rng, start[:3], goal[:3])
+    elif rng.random() < 0.05:  # a pure rotation of the tool about its own point
+        goal[:3] = start[:3]
+    request = PlanRequest(
+        start=_floats(start),
+        goal=_floats(goal),
+        motion=kind,
+        via=_floats(via) if via is not None else (),
+        max_duration=max_duration,
+        optimizer=optimizer,
+        objective=objective,
+        seed=planner_seed,
+    )
+    return Case(seed, index, kind, request, budget, _cartesian_box([(kind, start, goal, via)]))
+
+
+def _floats(values: Iterable[float]) -> tuple[float, ...]:
+    """Plain floats (a readable, copy-pasteable repr of the request)."""
+    return tuple(float(v) for v in values)
+
+
+def _vias_in_order(kinds: Sequence[str], vias: Sequence[FloatArray]) -> list[FloatArray | None]:
+    remaining = iter(vias)
+    return [next(remaining) if kind == "arc" else None for kind in kinds]
+
+
+# ------------------------------------------------------------------------------ box oracle
+
+
+def _box_verdict(joints: FloatArray) -> str:
+    """'in' if every point is inside by >= margin, 'out' if one is outside by > margin."""
+    below = LOW - joints  # > 0 means outside
+    above = joints - HIGH
+    worst = float(np.max(np.maximum(below, above)))
+    if worst > ORACLE_MARGIN:
+        return "out"
+    if worst < -ORACLE_MARGIN or (worst <= 0.0 and _only_exact_limits(joints)):
+        return "in"
+    return "edge"
+
+
+def _only_exact_limits(joints: FloatArray) -> bool:
+    # Points exactly on a limit (the generator puts coordinates there) are inside.
+    return bool(np.all((joints >= LOW) & (joints <= HIGH)))
+
+
+def _joint_box(start: FloatArray, goal: FloatArray) -> str:
+    # Every joint profile is monotonic between its ends: the path stays in their hull.
+    return _box_verdict(np.array([start, goal]))
+
+
+def _circle_points(p0: FloatArray, via: FloatArray, p1: FloatArray, lam: FloatArray) -> FloatArray:
+    """Points of the arc from p0 through via to p1 at arc-length fractions ``lam``."""
+    a, b = p0 - p1, via - p1
+    cross = np.cross(a, b)
+    centre = p1 + np.cross(a.dot(a) * b - b.dot(b) * a, cross) / (2.0 * cross.dot(cross))
+    radius = float(np.linalg.norm(p0 - centre))
+    e1 = (p0 - centre) / radius
+    normal = cross / np.linalg.norm(cross)
+    e2 = np.cross(normal, e1)
+
+    def angle(point: FloatArray, e2_: FloatArray) -> float:
+        rel = point - centre
+        return math.atan2(rel.dot(e2_), rel.dot(e1)) % (2 * math.pi)
+
+    if angle(via, e2) > angle(p1, e2):
+        e2 = -e2
+    sweep = angle(p1, e2)
+    theta = lam * sweep
+    return centre + radius * (np.cos(theta)[:, None] * e1 + np.sin(theta)[:, None] * e2)
+
+
+def _cartesian_box(segments: Sequence[tuple[str, FloatArray, FloatArray, Any]]) -> str:
+    lam = np.linspace(0.0, 1.0, ORACLE_SAMPLES)
+    verdicts = []
+    offset = BASE.tool_offset
+    for kind, start, end, via in segments:
+        if kind == "line":
+            points = start[:3] + lam[:, None] * (end[:3] - start[:3])
+        else:
+            points = _circle_points(start[:3], np.asarray(via), end[:3], lam)
+        q = start[3] + lam * (end[3] - start[3])
+        joints = np.column_stack(
+            [points[:, 0] - offset * np.cos(q), points[:, 1] - offset * np.sin(q), points[:, 2], q]
+        )
+        verdicts.append(_box_verdict(joints))
+    if "out" in verdicts:
+        return "out"
+    return "in" if all(v == "in" for v in verdicts) else "edge"
+
+
+# -------------------------------------------------------------------------------- checker
+
+
+def _goal_of(request: PlanRequest) -> FloatArray:
+    if request.motion == "path":
+        return np.asarray(request.waypoints, dtype=float)[-4:]
+    return np.asarray(request.goal, dtype=float)
+
+
+def check_result(result: PlanResult, request: PlanRequest, config: PlannerConfig) -> dict[str, str]:
+    """Every check on one planned result; returns {check: detail} of those it breaks."""
+    broken: dict[str, str] = {}
+    trajectory = result.trajectory
+    duration = float(trajectory.duration)
+    t = np.append(np.arange(0.0, duration, 1.0 / CHECK_RATE_HZ), duration)
+    positions, velocities, accelerations = trajectory.at_time(t)
+    v_max = np.array(config.max_velocity)
+    a_max = np.array(config.max_acceleration)
+    j_max = np.array(config.max_jerk)
+    joint = request.motion == "joint"
+    profile = request.profile or config.profile
+
+    start = np.asarray(request.start, dtype=float)
+    goal = _goal_of(request)
+    ends = positions[[0, -1]]
+    reached = ends if joint else KINEMATICS.joints_to_pose(ends)
+    for name, got, want in (("start_exact", reached[0], start), ("end_exact", reached[1], goal)):
+        error = float(np.max(np.abs(got - want)))
+        if not error <= END_ATOL:
+            broken[name] = f"max |error| {error:.3g}"
+    samples = result.samples
+    for name, got, want in (
+        ("start_exact", samples.positions[0], ends[0]),
+        ("end_exact", samples.positions[-1], ends[1]),
+    ):
+        if name not in broken and not np.array_equal(got, want):
+            broken[name] = "published sample differs from the trajectory's end point"
+
+    for name, values, limit in (
+        ("velocity", velocities, v_max),
+        ("acceleration", accelerations, a_max),
+    ):
+        ratio = float(np.max(np.abs(values) / limit))
+        if not ratio <= 1.0 + LIMIT_RTOL:
+            broken[name] = f"peak |{name}|/limit = {ratio:.12g}"
+    jerk_limited = not (joint and profile == "trapezoid")
+    if jerk_limited:
+        jerk = trajectory.jerk_at(t)
+        ratio = float(np.max(np.abs(jerk) / j_max))
+        if not ratio <= 1.0 + LIMIT_RTOL:
+            broken["jerk"] = f"peak |jerk|/limit = {ratio:.12g}"
+        steps = np.abs(np.diff(accelerations, axis=0))
+        allowed = j_max * np.diff(t)[:, None] * (1.0 + CONTINUITY_RTOL)
+        if not np.all(steps <= allowed):
+            row, axis = np.unravel_index(int(np.argmax(steps - allowed)), steps.shape)
+            broken["accel_continuity"] = (
+                f"|da| = {steps[row, axis]:.6g} > {allowed[row, axis]:.6g} on axis {axis} "
+                f"at t = {t[row]:.6f} s (dt {t[row + 1] - t[row]:.3g} s)"
+            )
+    if not duration <= request.max_duration:
+        ulps = (duration - request.max_duration) / math.ulp(request.max_duration)
+        broken["duration"] = (
+            f"{duration!r} > max_duration {request.max_duration!r} ({ulps:.0f} ulp)"
+        )
+        if not duration <= request.max_duration * (1.0 + DURATION_ROUND_OFF):
+            broken["duration_overrun"] = broken["duration"]
+    rest = np.concatenate(
+        [
+            velocities[[0, -1]],
+            accelerations[[0, -1]],
+            samples.velocities[[0, -1]],
+            samples.accelerations[[0, -1]],
+        ]
+    )
+    if np.any(rest != 0.0):
+        broken["rest_at_ends"] = f"max |v or a| at an end {float(np.max(np.abs(rest))):.3g}"
+    low, high = np.array(config.position_min), np.array(config.position_max)
+    outside = float(np.max(np.maximum(low - positions, positions - high)))
+    if outside > POSITION_TOL:
+        broken["positions"] = f"a joint leaves its limits by {outside:.3g}"
+    times = samples.time
+    if not (times[0] == 0.0 and times[-1] == duration and np.all(np.diff(times) > 0)):
+        broken["samples"] = "sample times not strictly increasing from 0 to the duration"
+    return broken
+
+
+def run_case(case: Case) -> Outcome:
+    """Plan one case and check the result or the refusal against the oracle."""
+    config = CONFIGS[case.budget]
+    request = case.request
+    try:
+        result = plan(request, config)
+    except Infeasible as error:
+        outcome = Outcome(case, "infeasible")
+        shortest = error.shortest_duration
+        if not shortest > request.max_duration:
+            outcome.violations["infeasible_claim"] = (
+                f"shortest_duration {shortest!r} <= max_duration {request.max_duration!r}"
+            )
+            return outcome
+        if case.box == "out":
+            outcome.violations["missed_out_of_limits"] = "Infeasible, but the path leaves the box"
+            return outcome
+        retry = replace(request, max_duration=shortest * INFEASIBLE_RETRY_FACTOR)
+        if retry.max_duration > 3600.0:
+            return outcome
+        try:
+            result = plan(retry, config)
+        except InvalidRequest as retry_error:
+            if retry.optimizer == "analytic" and "no closed form" in retry_error.message:
+                return outcome  # the closed form breaks a limit at the shortest duration
+            outcome.violations["infeasible_not_reachable"] = (
+                f"re-planned at {retry.max_duration!r} s: InvalidRequest: {retry_error}"
+            )
+            return outcome
+        except Exception as retry_error:
+            outcome.violations["infeasible_not_reachable"] = (
+                f"re-planned at {retry.max_duration!r} s: {type(retry_error).__name__}: "
+                f"{retry_error}"
+            )
+            return outcome
+        outcome.violations.update(
+            {
+                f"{k}": f"(re-planned at shortest duration) {v}"
+                for k, v in check_result(result, retry, config).items()
+            }
+        )
+        return outcome
+    except OutOfLimits as error:
+        outcome = Outcome(case, "out_of_limits")
+        if case.box == "in":
+            outcome.violations["false_out_of_limits"] = str(error)
+        return outcome
+    except InvalidRequest as error:
+        if request.optimizer == "analytic" and "no closed form" in error.message:
+            return Outcome(case, "analytic_unavailable")
+        return Outcome(case, "error", {"unexpected_error": f"InvalidRequest: {error}"})
+    except Exception as error:  # anything else is a bug of the planner
+        detail = "".join(traceback.format_exception_only(type(error), error)).strip()
+        return Outcome(case, "error", {"unexpected_error": detail})
+    outcome = Outcome(case, "planned", check_result(result, request, config))
+    if case.box == "out":
+        outcome.violations["missed_out_of_limits"] = "planned, but the path leaves the box"
+    return outcome
+
+
+# ------------------------------------------------------------------------------- the bench
+
+
+@dataclass
+class Tally:
+    """Counts of a run, mergeable across workers."""
+
+    cases: int = 0
+    outcomes: Counter[tuple[str, str]] = field(default_factory=Counter)  # (kind, outcome)
+    violations: Counter[tuple[str, str]] = field(default_factory=Counter)  # (kind, check)
+    #: "check [kind]" -> the first few (seed, case index, detail)
+    examples: dict[str, list[tuple[int, int, str]]] = field(default_factory=dict)
+
+    def add(self, outcome: Outcome, keep: int = 3) -> None:
+        kind = outcome.case.kind
+        self.cases += 1
+        self.outcomes[(kind, outcome.outcome)] += 1
+        for check, detail in outcome.violations.items():
+            self.violations[(kind, check)] += 1
+            examples = self.examples.setdefault(f"{check} [{kind}]", [])
+            if len(examples) < keep:
+                examples.append((outcome.case.seed, outcome.case.index, detail))
+
+    def merge(self, other: Tally, keep: int = 3) -> None:
+        self.cases += other.cases
+        self.outcomes.update(other.outcomes)
+        self.violations.update(other.violations)
+        for check, examples in other.examples.items():
+            mine = self.examples.setdefault(check, [])
+            mine.extend(examples[: max(0, keep - len(mine))])
+
+
+def run_cases(seed: int, indices: Iterable[int], mix: dict[str, float] | None = None) -> Tally:
+    tally = Tally()
+    for index in indices:
+        tally.add(run_case(make_case(seed, index, mix)))
+    return tally
+
+
+def _chunk_worker(arguments: tuple[int, int, int]) -> Tally:
+    seed, first, stop = arguments
+    return run_cases(seed, range(first, stop))
+
+
+def _chunks(seed: int, cases: int, size: int) -> Iterator[tuple[int, int, int]]:
+    for first in range(0, cases, size):
+        yield seed, first, min(cases, first + size)
+
+
+def report(tally: Tally, elapsed: float, requested: int, workers: int) -> str:
+    kinds = sorted({kind for kind, _ in tally.outcomes})
+    lines = [
+        f"cases run: {tally.cases} of {requested} requested, {workers} worker(s), "
+        f"{elapsed:.1f} s, {tally.cases / elapsed:.1f} cases/s",
+    ]
+    if tally.cases < requested:
+        projected = requested / (tally.cases / elapsed)
+        lines.append(
+            f"projected time for {requested} cases at this rate: {projected:.0f} s "
+            f"({projected / 60:.1f} min)"
+        )
+    lines.append("")
+    header = f"{'kind':<16}" + "".join(f"{name:>21}" for name in OUTCOMES)
+    lines += ["outcomes per move kind", header]
+    for kind in kinds:
+        row = "".join(f"{tally.outcomes[(kind, name)]:>21}" for name in OUTCOMES)
+        lines.append(f"{kind:<16}{row}")
+    lines += ["", "violations per check and move kind (0 everywhere = no bug found)"]
+    lines.append(f"{'check':<26}{'total':>8}" + "".join(f"{kind:>16}" for kind in kinds))
+    for check in CHECKS:
+        counts = [tally.violations[(kind, check)] for kind in kinds]
+        row = "".join(f"{count:>16}" for count in counts)
+        lines.append(f"{check:<26}{sum(counts):>8}{row}")
+    total = sum(tally.violations.values())
+    lines += ["", f"total violations: {total}"]
+    for check, examples in tally.examples.items():
+        for seed, index, detail in examples:
+            lines.append(f"  {check}: seed {seed} case {index}: {detail}")
+            lines.append(f"    replay: python bench/fuzz.py --seed {seed} --case {index}")
+    return "\n".join(lines)
+
+
+def replay(seed: int, index: int) -> int:
+    case = make_case(seed, index)
+    print(f"kind {case.kind}, budget {case.budget}, box oracle: {case.box}")
+    print(
+        f"config: build_config({{'optimizer_particles': {case.budget[0]}, "
+        f"'optimizer_iterations': {case.budget[1]}, 'optimizer_seed_closed_form': "
+        f"{case.budget[2]}, 'optimizer_seed_baseline': {case.budget[2]}}})"
+    )
+    print(f"request: {case.request!r}")
+    outcome = run_case(case)
+    print(f"outcome: {outcome.outcome}")
+    for check, detail in outcome.violations.items():
+        print(f"VIOLATION {check}: {detail}")
+    return 1 if outcome.violations else 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--cases", type=int, default=100_000)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--seed", type=int, default=DEFAULT_SEED)
+    parser.add_argument("--chunk", type=int, default=500, help="cases per worker task")
+    parser.add_argument(
+        "--time-limit", type=float, default=0.0, help="s; stop after this (0 = run all)"
+    )
+    parser.add_argument("--case", type=int, default=None, help="replay one case")
+    arguments = parser.parse_args(argv)
+    if arguments.case is not None:
+        return replay(arguments.seed, arguments.case)
+
+    print(f"fuzz: seed {arguments.seed}, mix {DEFAULT_MIX}, budgets {BUDGETS}", flush=True)
+    began = time.perf_counter()
+    tally = Tally()
+    chunks = _chunks(arguments.seed, arguments.cases, arguments.chunk)
+    last_print = began
+    with multiprocessing.get_context("fork").Pool(arguments.workers) as pool:
+        for part in pool.imap_unordered(_chunk_worker, chunks):
+            tally.merge(part)
+            now = time.perf_counter()
+            if now - last_print > 60.0:
+                last_print = now
+                print(
+                    f"  {tally.cases} cases, {now - began:.0f} s, "
+                    f"{sum(tally.violations.values())} violations",
+                    flush=True,
+                )
+            if arguments.time_limit and now - began > arguments.time_limit:
+                pool.terminate()
+                break
+    elapsed = time.perf_counter() - began
+    print(report(tally, elapsed, arguments.cases, arguments.workers))
+    return 1 if tally.violations else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
