@@ -46,18 +46,22 @@ def _butterworth_biquad(cutoff_hz: float, rate_hz: float) -> tuple[FloatArray, F
 
 def _lfilter(b: FloatArray, a: FloatArray, signal: FloatArray) -> FloatArray:
     """Direct form II transposed biquad, started at the steady state of the first sample."""
-    output = np.empty_like(signal)
+    # Plain floats: numpy scalar arithmetic would make this loop ~5x slower.
+    b0, b1, b2 = (float(v) for v in b)
+    a1, a2 = float(a[1]), float(a[2])
+    values = signal.tolist()
+    output = [0.0] * len(values)
     # Steady-state initial conditions for a constant input equal to the first sample, so a
     # signal that starts at rest (or at +g) does not ring at the start.
-    first = signal[0]  # unit DC gain: at steady state the output equals the input
-    z1 = first * (1.0 - b[0])
-    z2 = first * (b[2] - a[2])
-    for index, value in enumerate(signal):
-        result = b[0] * value + z1
-        z1 = b[1] * value - a[1] * result + z2
-        z2 = b[2] * value - a[2] * result
+    first = values[0]  # unit DC gain: at steady state the output equals the input
+    z1 = first * (1.0 - b0)
+    z2 = first * (b2 - a2)
+    for index, value in enumerate(values):
+        result = b0 * value + z1
+        z1 = b1 * value - a1 * result + z2
+        z2 = b2 * value - a2 * result
         output[index] = result
-    return output
+    return np.asarray(output)
 
 
 def zero_phase_lowpass(signal: FloatArray, cutoff_hz: float, rate_hz: float) -> FloatArray:

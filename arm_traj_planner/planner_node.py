@@ -6,7 +6,8 @@ messages out. Every exception is caught in the callback and returned as an error
 
 Threads: the service runs in a reentrant callback group, the /joint_states subscription in its
 own group, on a MultiThreadedExecutor, so several requests are served at once and a request
-never waits on a callback that cannot run.
+never waits on a callback that cannot run. The arms of ``fitness: sim`` are not on this
+executor: each SimChannel has nodes and threads of its own (sim_evaluator.py).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
     SetParametersResult,
 )
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
@@ -37,12 +38,18 @@ from trajectory_msgs.msg import JointTrajectory
 from . import config as cfg
 from . import ros_conversions as conv
 from .planner import PlanningError, ResultCode, plan
-from .sim_evaluator import SimEvaluator
+from .sim_evaluator import DrainedSubscriptions, SimEvaluator
 
 TRAJECTORY_TOPIC = "joint_trajectory_controller/joint_trajectory"
 JOINT_STATES_TOPIC = "joint_states"
 
-SENSOR_QOS = QoSProfile(depth=100, reliability=QoSReliabilityPolicy.RELIABLE)
+# Only the latest joint state matters here (an empty start), so depth 1: during a trial the
+# root arm publishes thousands of states per second and this executor takes just the newest.
+# All clients of a service share one reply topic: with the default keep-last 10, a burst of
+# replies to many clients can push one out of the writer's history before its client has
+# acknowledged it (a lost response, seen once in 1600 under 8 x 100 load). Keep more.
+SERVICE_QOS = QoSProfile(depth=1000, reliability=QoSReliabilityPolicy.RELIABLE)
+LATEST_STATE_QOS = QoSProfile(depth=1, reliability=QoSReliabilityPolicy.RELIABLE)
 RELIABLE = QoSProfile(
     depth=10,
     reliability=QoSReliabilityPolicy.RELIABLE,
@@ -88,14 +95,13 @@ class PlannerNode(Node):
 
         self._state_lock = threading.Lock()
         self._latest_positions: list[float] | None = None
-        self._state_group = MutuallyExclusiveCallbackGroup()
         self._service_group = ReentrantCallbackGroup()
-        self.create_subscription(
-            JointState,
-            JOINT_STATES_TOPIC,
-            self._on_joint_state,
-            SENSOR_QOS,
-            callback_group=self._state_group,
+        # Not on this node's executor: during trials the root arm publishes thousands of joint
+        # states per second, and each would cost the executor ~250 us of Python.
+        self._state_subscription = DrainedSubscriptions(
+            self,
+            f"{self.get_name()}_joint_states",
+            [(JointState, JOINT_STATES_TOPIC, LATEST_STATE_QOS, self._on_joint_state)],
         )
         self._trajectory_publisher = self.create_publisher(
             JointTrajectory, TRAJECTORY_TOPIC, RELIABLE
@@ -111,7 +117,11 @@ class PlannerNode(Node):
             filter_cutoff_hz=self._config.sim_filter_cutoff_hz,
         )
         self.create_service(
-            PlanTrajectory, "plan_trajectory", self._on_plan, callback_group=self._service_group
+            PlanTrajectory,
+            "plan_trajectory",
+            self._on_plan,
+            qos_profile=SERVICE_QOS,
+            callback_group=self._service_group,
         )
         self.get_logger().info(
             f"serving {self.resolve_service_name('plan_trajectory')}; default optimizer "
@@ -187,8 +197,8 @@ def main(args: list[str] | None = None) -> int:
     node: PlannerNode | None = None
     try:
         node = PlannerNode()
-        # One thread per arm's callback group, plus the service's and the state's.
-        executor = MultiThreadedExecutor(num_threads=4 + len(node.sim_evaluator.channels))
+        # Service requests (reentrant); the arms and the joint states have threads of their own.
+        executor = MultiThreadedExecutor(num_threads=4)
         executor.add_node(node)
         executor.spin()
     except (cfg.ConfigError, ParameterException) as error:
@@ -199,6 +209,8 @@ def main(args: list[str] | None = None) -> int:
         pass
     finally:
         if node is not None:
+            node.sim_evaluator.close()
+            node._state_subscription.close()
             node.destroy_node()
         if rclpy.ok():
             rclpy.shutdown()

@@ -7,17 +7,25 @@ real arm also has are used: the JTC trajectory topic, /joint_states, imu/data (a
 simulation, payload/displacement), plus the sim's reset service to put the arm at the start
 (on a real arm a return move does that: ``trial_reset: return_move``).
 
-Each arm is a :class:`SimChannel` in its own namespace; a batch is spread over the channels
-in parallel, one worker thread each. All waiting happens in those workers or in the service
-callback's thread, on events set by subscription callbacks running in the channels' own
-callback groups of the MultiThreadedExecutor, so nothing waits on a callback that cannot run.
+Each arm is a :class:`SimChannel` in its own namespace, with its own threads, so arms never
+queue behind each other or behind the planner node's executor:
+
+* an I/O node (reset client, trajectory publisher) spun by a SingleThreadedExecutor thread;
+* its sensor subscriptions in a :class:`DrainedSubscriptions` (a node in no executor, one
+  thread taking every queued message per wake-up). A trial delivers ~900 messages in ~50 ms;
+  rclpy's executors spend 130-300 us of Python per callback, the drain ~15 us per message.
+
+A batch is spread over the channels, one worker thread each. A worker pipelines: it publishes
+candidate k, then measures candidate k-1 and prepares the message of k+1 while the sim runs k.
+All waiting is on events set by those threads, so nothing waits on a callback that cannot run.
 A channel that does not answer within the timeout raises SimulatorUnavailable.
 """
 
 from __future__ import annotations
 
+import contextlib
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
@@ -25,7 +33,8 @@ from typing import Any
 import numpy as np
 from arm_traj_interfaces.srv import ResetArm
 from geometry_msgs.msg import Vector3Stamped
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
@@ -37,9 +46,13 @@ from .objectives import Measurement
 from .planner import SimulatorUnavailable
 from .trajectory import sample
 
-SENSOR_QOS = QoSProfile(depth=1000, reliability=QoSReliabilityPolicy.RELIABLE)
+SENSOR_QOS = QoSProfile(depth=2000, reliability=QoSReliabilityPolicy.RELIABLE)
 RELIABLE = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
 TRAJECTORY_TOPIC = "joint_trajectory_controller/joint_trajectory"
+DRAIN_WAKE_NS = 100_000_000  # the drain thread re-checks for close() at least this often
+STAMP_TOLERANCE_S = 1e-6  # stamps are rounded to the ns; this is the trial end's slack
+MAX_SAMPLE_GAP = 1.6  # an IMU gap this many nominal intervals long means samples were lost
+TRIAL_ATTEMPTS = 2  # a trial that lost samples is run once more before giving up
 
 
 def _name(namespace: str, name: str) -> str:
@@ -49,100 +62,188 @@ def _name(namespace: str, name: str) -> str:
 
 @dataclass
 class _Buffers:
-    joint_times: list[float] = field(default_factory=list)
+    """One trial's samples as they arrive; times are stamps in ns."""
+
+    joint_times: list[int] = field(default_factory=list)
     joint_positions: list[list[float]] = field(default_factory=list)
-    imu_times: list[float] = field(default_factory=list)
+    imu_times: list[int] = field(default_factory=list)
     imu_acceleration: list[tuple[float, float, float]] = field(default_factory=list)
     imu_rate: list[tuple[float, float, float]] = field(default_factory=list)
     imu_orientation: list[tuple[float, float, float, float]] = field(default_factory=list)
-    payload_times: list[float] = field(default_factory=list)
+    payload_times: list[int] = field(default_factory=list)
     payload: list[tuple[float, float]] = field(default_factory=list)
 
 
-class SimChannel:
-    """One simulated (or real) arm the evaluator runs candidates on."""
+class SamplesLost(Exception):
+    """A trial's recording has gaps (the transport dropped messages)."""
 
-    def __init__(self, node: Node, namespace: str, joint_names: Sequence[str]) -> None:
+
+def _stamp_ns(stamp: Any) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+class DrainedSubscriptions:
+    """Subscriptions on a node of their own, served by one thread that drains them.
+
+    The node is in no executor: the thread waits on the subscriptions (and a guard condition
+    for close) with one rcl wait set, the pattern of rclpy.wait_for_message, and calls each
+    handler for every queued message per wake-up. ~15 us per message where rclpy's executors
+    spend 130-300 us of Python per callback. Handlers run in that thread and must be quick.
+
+    ``parent`` gives the context and the namespace; ``topics`` is (type, name, qos, handler).
+    """
+
+    def __init__(
+        self,
+        parent: Node,
+        name: str,
+        topics: Sequence[tuple[Any, str, QoSProfile, Callable[[Any], None]]],
+    ) -> None:
+        self.node = Node(
+            name,
+            namespace=parent.get_namespace(),
+            context=parent.context,
+            use_global_arguments=False,  # the parent's -r/-p arguments are not for this node
+            start_parameter_services=False,
+        )
+        noop: Callable[[Any], None] = lambda _message: None  # noqa: E731 (taken by the drain)
+        self._subscriptions = [
+            (self.node.create_subscription(message_type, topic, noop, qos), handler)
+            for message_type, topic, qos, handler in topics
+        ]
+        self._wake = self.node.create_guard_condition(lambda: None)
+        self._closing = False
+        self._thread = threading.Thread(target=self._drain, name=f"drain-{name}", daemon=True)
+        self._thread.start()
+
+    def _drain(self) -> None:
+        context = self.node.context
+        subscriptions = self._subscriptions
+        try:
+            with contextlib.ExitStack() as held:
+                for subscription, _ in subscriptions:
+                    held.enter_context(subscription.handle)
+                held.enter_context(self._wake.handle)
+                held.enter_context(context.handle)  # type: ignore[arg-type]
+                wait_set = _rclpy.WaitSet(len(subscriptions), 1, 0, 0, 0, 0, context.handle)
+                while not self._closing and context.ok():
+                    wait_set.clear_entities()
+                    for subscription, _ in subscriptions:
+                        wait_set.add_subscription(subscription.handle)
+                    wait_set.add_guard_condition(self._wake.handle)
+                    wait_set.wait(DRAIN_WAKE_NS)
+                    for subscription, handle_message in subscriptions:
+                        take = subscription.handle.take_message
+                        message_type = subscription.msg_type
+                        while (taken := take(message_type, False)) is not None:
+                            handle_message(taken[0])
+        except Exception:  # the context or the node went away while closing
+            if not self._closing:
+                raise
+
+    def close(self) -> None:
+        self._closing = True
+        with contextlib.suppress(Exception):
+            self._wake.trigger()
+        self._thread.join(timeout=1.0)
+        with contextlib.suppress(Exception):
+            self.node.destroy_node()
+
+
+class SimChannel:
+    """One simulated (or real) arm the evaluator runs candidates on, with its own threads.
+
+    ``node`` is the planner node: the channel's nodes share its context and namespace."""
+
+    def __init__(self, node: Node, namespace: str, joint_names: Sequence[str], index: int) -> None:
         self.namespace = namespace
         self.joint_names = list(joint_names)
-        self._group = MutuallyExclusiveCallbackGroup()
+        self._joint_index: dict[str, int] | None = None
         self._lock = threading.Lock()
         self._buffers: _Buffers | None = None
-        self._window = (0.0, 0.0)
+        self._window_ns = (0, 0)  # [trial start, trial end] in stamp ns
         self._done = threading.Event()
-        self._reset = node.create_client(
-            ResetArm, _name(namespace, "reset"), callback_group=self._group
-        )
-        self._publisher = node.create_publisher(
+        context = node.context
+        options: dict[str, Any] = {
+            "namespace": node.get_namespace(),
+            "context": context,
+            "use_global_arguments": False,  # the planner's -r/-p arguments are not for these
+            "start_parameter_services": False,
+        }
+        self.io_node = Node(f"{node.get_name()}_arm_{index}_io", **options)
+        self._reset = self.io_node.create_client(ResetArm, _name(namespace, "reset"))
+        self._publisher = self.io_node.create_publisher(
             JointTrajectory, _name(namespace, TRAJECTORY_TOPIC), RELIABLE
         )
-        node.create_subscription(
-            JointState,
-            _name(namespace, "joint_states"),
-            self._on_state,
-            SENSOR_QOS,
-            callback_group=self._group,
+        self.sensors = DrainedSubscriptions(
+            node,
+            f"{node.get_name()}_arm_{index}_sensors",
+            [
+                (JointState, _name(namespace, "joint_states"), SENSOR_QOS, self._on_state),
+                (Imu, _name(namespace, "imu/data"), SENSOR_QOS, self._on_imu),
+                (
+                    Vector3Stamped,
+                    _name(namespace, "payload/displacement"),
+                    SENSOR_QOS,
+                    self._on_payload,
+                ),
+            ],
         )
-        node.create_subscription(
-            Imu,
-            _name(namespace, "imu/data"),
-            self._on_imu,
-            SENSOR_QOS,
-            callback_group=self._group,
+        self._executor = SingleThreadedExecutor(context=context)
+        self._executor.add_node(self.io_node)
+        self._io_thread = threading.Thread(
+            target=self._spin_io, name=f"arm-io-{self.label}", daemon=True
         )
-        node.create_subscription(
-            Vector3Stamped,
-            _name(namespace, "payload/displacement"),
-            self._on_payload,
-            SENSOR_QOS,
-            callback_group=self._group,
-        )
+        self._io_thread.start()
 
     @property
     def label(self) -> str:
         return self.namespace or "/"
 
-    # -- subscription callbacks (channel's own group) -----------------------------------------
-    def _in_window(self, stamp: Any) -> float | None:
-        seconds = conv.time_seconds(stamp)
-        start, end = self._window
-        return seconds - start if start - 1e-9 <= seconds <= end + 1e-6 else None
+    # -- threads ------------------------------------------------------------------------------
+    def _spin_io(self) -> None:
+        with contextlib.suppress(Exception):  # shutdown of the context ends the spin
+            self._executor.spin()
 
+    # -- per-message handlers (drain thread) --------------------------------------------------
     def _on_state(self, message: JointState) -> None:
+        stamp = _stamp_ns(message.header.stamp)
         with self._lock:
-            if self._buffers is None:
+            buffers = self._buffers
+            if buffers is None or stamp < self._window_ns[0]:
                 return
-            elapsed = self._in_window(message.header.stamp)
-            if elapsed is None:
-                return
-            positions = conv.positions_by_name(message, self.joint_names)
-            if positions is not None:
-                self._buffers.joint_times.append(elapsed)
-                self._buffers.joint_positions.append(positions)
-            if conv.time_seconds(message.header.stamp) >= self._window[1] - 1e-9:
+            if self._joint_index is None or len(message.name) != len(self._joint_index):
+                index = {name: i for i, name in enumerate(message.name)}
+                if any(name not in index for name in self.joint_names):
+                    return
+                self._joint_index = index
+            position = message.position
+            order = self._joint_index
+            buffers.joint_times.append(stamp)
+            buffers.joint_positions.append([position[order[name]] for name in self.joint_names])
+            if stamp >= self._window_ns[1] - STAMP_TOLERANCE_S * 1e9:
                 self._done.set()
 
     def _on_imu(self, message: Imu) -> None:
+        stamp = _stamp_ns(message.header.stamp)
         with self._lock:
-            if self._buffers is None:
-                return
-            elapsed = self._in_window(message.header.stamp)
-            if elapsed is None:
+            buffers = self._buffers
+            if buffers is None or stamp < self._window_ns[0]:
                 return
             a, w, q = message.linear_acceleration, message.angular_velocity, message.orientation
-            self._buffers.imu_times.append(elapsed)
-            self._buffers.imu_acceleration.append((a.x, a.y, a.z))
-            self._buffers.imu_rate.append((w.x, w.y, w.z))
-            self._buffers.imu_orientation.append((q.x, q.y, q.z, q.w))
+            buffers.imu_times.append(stamp)
+            buffers.imu_acceleration.append((a.x, a.y, a.z))
+            buffers.imu_rate.append((w.x, w.y, w.z))
+            buffers.imu_orientation.append((q.x, q.y, q.z, q.w))
 
     def _on_payload(self, message: Vector3Stamped) -> None:
+        stamp = _stamp_ns(message.header.stamp)
         with self._lock:
-            if self._buffers is None:
+            buffers = self._buffers
+            if buffers is None or stamp < self._window_ns[0]:
                 return
-            elapsed = self._in_window(message.header.stamp)
-            if elapsed is not None:
-                self._buffers.payload_times.append(elapsed)
-                self._buffers.payload.append((message.vector.x, message.vector.y))
+            buffers.payload_times.append(stamp)
+            buffers.payload.append((message.vector.x, message.vector.y))
 
     # -- one run (worker thread) --------------------------------------------------------------
     def available(self) -> bool:
@@ -152,7 +253,9 @@ class SimChannel:
         self, positions: Sequence[float], trial: bool, settle_time: float, timeout: float
     ) -> Any:
         """Call the arm's reset service; raises SimulatorUnavailable if it does not answer."""
-        if not self._reset.wait_for_service(timeout_sec=min(timeout, 1.0)):
+        if not self._reset.service_is_ready() and not self._reset.wait_for_service(
+            timeout_sec=min(timeout, 1.0)
+        ):
             raise SimulatorUnavailable(f"simulated arm '{self.label}' is not available")
         request = ResetArm.Request()
         request.positions = [float(v) for v in positions]
@@ -172,6 +275,61 @@ class SimChannel:
             raise SimulatorUnavailable(f"simulated arm '{self.label}' refused a reset: {reason}")
         return response
 
+    def start(
+        self,
+        message: JointTrajectory,
+        start: Sequence[float],
+        duration: float,
+        settle_time: float,
+        timeout: float,
+    ) -> None:
+        """Put the arm at ``start`` (a trial reset) and send it ``message``; returns at once."""
+        response = self.reset(start, trial=True, settle_time=settle_time, timeout=timeout)
+        start_ns = _stamp_ns(response.sim_time)
+        with self._lock:
+            self._buffers = _Buffers()
+            self._window_ns = (start_ns, start_ns + round((duration + settle_time) * 1e9))
+            self._done.clear()
+        message.header.stamp = conv.time_msg(0.0)  # start on receipt: the trial's start
+        self._publisher.publish(message)
+
+    def finish(self, wait: float) -> Recording:
+        """Wait up to ``wait`` s for the running trial to end; its Recording.
+
+        Raises SimulatorUnavailable if it does not end, SamplesLost if the IMU stream has
+        gaps."""
+        finished = self._done.wait(wait)
+        with self._lock:
+            buffers, self._buffers = self._buffers, None
+            start_ns = self._window_ns[0]
+        if not finished or buffers is None:
+            raise SimulatorUnavailable(
+                f"simulated arm '{self.label}' stopped answering during a trial "
+                f"(no joint state past the move within {wait:.3g} s)"
+            )
+
+        def seconds(stamps: list[int]) -> np.ndarray:
+            return (np.asarray(stamps, dtype=np.int64) - start_ns) * 1e-9
+
+        imu_times = seconds(buffers.imu_times)
+        if imu_times.size >= 3:
+            gaps = np.diff(imu_times)
+            if np.max(gaps) > MAX_SAMPLE_GAP * np.median(gaps):
+                raise SamplesLost(
+                    f"simulated arm '{self.label}': IMU samples lost "
+                    f"(gap {np.max(gaps) * 1e3:.1f} ms, nominal {np.median(gaps) * 1e3:.1f} ms)"
+                )
+        return Recording(
+            joint_times=seconds(buffers.joint_times),
+            joint_positions=np.asarray(buffers.joint_positions, dtype=float).reshape(-1, 4),
+            imu_times=imu_times,
+            imu_linear_acceleration=np.asarray(buffers.imu_acceleration).reshape(-1, 3),
+            imu_angular_velocity=np.asarray(buffers.imu_rate).reshape(-1, 3),
+            imu_orientation_xyzw=np.asarray(buffers.imu_orientation).reshape(-1, 4),
+            payload_times=seconds(buffers.payload_times),
+            payload_displacement=np.asarray(buffers.payload).reshape(-1, 2),
+        )
+
     def run(
         self,
         message: JointTrajectory,
@@ -181,32 +339,25 @@ class SimChannel:
         timeout: float,
     ) -> Recording:
         """Put the arm at ``start``, run ``message`` and record until it has settled."""
-        response = self.reset(start, trial=True, settle_time=settle_time, timeout=timeout)
-        start_time = conv.time_seconds(response.sim_time)
-        with self._lock:
-            self._buffers = _Buffers()
-            self._window = (start_time, start_time + duration + settle_time)
-            self._done.clear()
-        message.header.stamp = conv.time_msg(0.0)  # start on receipt: the trial's start
-        self._publisher.publish(message)
-        finished = self._done.wait(timeout + duration + settle_time)
-        with self._lock:
-            buffers, self._buffers = self._buffers, None
-        if not finished or buffers is None:
-            raise SimulatorUnavailable(
-                f"simulated arm '{self.label}' stopped answering during a trial "
-                f"(no joint state past the move within {timeout} s)"
-            )
-        return Recording(
-            joint_times=np.asarray(buffers.joint_times),
-            joint_positions=np.asarray(buffers.joint_positions).reshape(-1, 4),
-            imu_times=np.asarray(buffers.imu_times),
-            imu_linear_acceleration=np.asarray(buffers.imu_acceleration).reshape(-1, 3),
-            imu_angular_velocity=np.asarray(buffers.imu_rate).reshape(-1, 3),
-            imu_orientation_xyzw=np.asarray(buffers.imu_orientation).reshape(-1, 4),
-            payload_times=np.asarray(buffers.payload_times),
-            payload_displacement=np.asarray(buffers.payload).reshape(-1, 2),
-        )
+        self.start(message, start, duration, settle_time, timeout)
+        return self.finish(timeout + duration + settle_time)
+
+    def close(self) -> None:
+        self.sensors.close()
+        self._executor.shutdown(timeout_sec=1.0)
+        self._io_thread.join(timeout=1.0)
+        with contextlib.suppress(Exception):
+            self.io_node.destroy_node()
+
+
+@dataclass
+class _Prepared:
+    """A candidate ready to send: its message and what the run needs to know."""
+
+    trajectory: Any
+    message: JointTrajectory
+    start: list[float]
+    duration: float
 
 
 class SimEvaluator:
@@ -222,7 +373,10 @@ class SimEvaluator:
         sample_rate_hz: float,
         filter_cutoff_hz: float,
     ) -> None:
-        self.channels = [SimChannel(node, namespace, joint_names) for namespace in namespaces]
+        self.channels = [
+            SimChannel(node, namespace, joint_names, index)
+            for index, namespace in enumerate(namespaces)
+        ]
         self.joint_names = list(joint_names)
         self.timeout = timeout
         self.settle_time = settle_time
@@ -230,8 +384,11 @@ class SimEvaluator:
         self.filter_cutoff_hz = filter_cutoff_hz
         # One worker per channel; a channel runs one trial at a time.
         self._channel_locks = [threading.Lock() for _ in self.channels]
-        self._pool = ThreadPoolExecutor(max_workers=len(self.channels), thread_name_prefix="sim")
+        self._pool = ThreadPoolExecutor(
+            max_workers=max(1, len(self.channels)), thread_name_prefix="sim"
+        )
         self.runs = 0
+        self.retries = 0
 
     def configure(self, timeout: float, settle_time: float, sample_rate_hz: float) -> None:
         self.timeout, self.settle_time, self.sample_rate_hz = timeout, settle_time, sample_rate_hz
@@ -239,36 +396,76 @@ class SimEvaluator:
     def __call__(self, trajectories: Sequence[Any]) -> list[Measurement]:
         if not trajectories:
             return []
-        jobs: list[list[int]] = [[] for _ in self.channels]
+        if not self.channels:
+            raise SimulatorUnavailable("fitness 'sim' needs a simulated arm; none is configured")
+        # Prefer arms that are up; a batch fails only if none is.
+        ready = [i for i, channel in enumerate(self.channels) if channel.available()]
+        order = ready or list(range(len(self.channels)))
+        jobs: dict[int, list[int]] = {i: [] for i in order}
         for index in range(len(trajectories)):
-            jobs[index % len(self.channels)].append(index)
+            jobs[order[index % len(order)]].append(index)
         results: list[Measurement | None] = [None] * len(trajectories)
+        timeout, settle_time = self.timeout, self.settle_time  # one snapshot per batch
 
         def work(channel_index: int) -> None:
             channel = self.channels[channel_index]
+            indices = jobs[channel_index]
             with self._channel_locks[channel_index]:
-                for index in jobs[channel_index]:
-                    results[index] = self._run_one(channel, trajectories[index])
+                upcoming = self._prepare(trajectories[indices[0]])
+                pending: tuple[int, _Prepared, Recording] | None = None
+                for position, index in enumerate(indices):
+                    current = upcoming
+                    channel.start(
+                        current.message, current.start, current.duration, settle_time, timeout
+                    )
+                    # While the arm runs this candidate: measure the last, prepare the next.
+                    if pending is not None:
+                        results[pending[0]] = self._measure(channel, *pending[1:])
+                    if position + 1 < len(indices):
+                        upcoming = self._prepare(trajectories[indices[position + 1]])
+                    recording = self._finish(channel, current, settle_time, timeout)
+                    pending = (index, current, recording)
+                if pending is not None:
+                    results[pending[0]] = self._measure(channel, *pending[1:])
 
-        futures = [self._pool.submit(work, i) for i, job in enumerate(jobs) if job]
+        futures = [self._pool.submit(work, i) for i, job in jobs.items() if job]
         for future in futures:
             future.result()  # re-raises SimulatorUnavailable from a worker
         return [result for result in results if result is not None]
 
-    def _run_one(self, channel: SimChannel, trajectory: Any) -> Measurement:
+    def _prepare(self, trajectory: Any) -> _Prepared:
         samples = sample(trajectory, self.sample_rate_hz)
-        message = conv.trajectory_to_msg(self.joint_names, samples)
-        recording = channel.run(
-            message,
-            samples.positions[0].tolist(),
-            float(trajectory.duration),
-            self.settle_time,
-            self.timeout,
+        return _Prepared(
+            trajectory=trajectory,
+            message=conv.trajectory_to_msg(self.joint_names, samples),
+            start=samples.positions[0].tolist(),
+            duration=float(trajectory.duration),
         )
-        self.runs += 1
+
+    def _finish(
+        self, channel: SimChannel, prepared: _Prepared, settle_time: float, timeout: float
+    ) -> Recording:
+        wait = timeout + prepared.duration + settle_time
+        for attempt in range(TRIAL_ATTEMPTS):
+            try:
+                if attempt:
+                    self.retries += 1
+                    channel.start(
+                        prepared.message, prepared.start, prepared.duration, settle_time, timeout
+                    )
+                recording = channel.finish(wait)
+                self.runs += 1
+                return recording
+            except SamplesLost as error:
+                lost = error
+        raise SimulatorUnavailable(f"{lost} in {TRIAL_ATTEMPTS} attempts") from None
+
+    def _measure(
+        self, channel: SimChannel, prepared: _Prepared, recording: Recording
+    ) -> Measurement:
         try:
             return measure(
-                recording, trajectory.at_time, float(trajectory.duration), self.filter_cutoff_hz
+                recording, prepared.trajectory.at_time, prepared.duration, self.filter_cutoff_hz
             )
         except ValueError as error:
             raise SimulatorUnavailable(
@@ -283,3 +480,5 @@ class SimEvaluator:
 
     def close(self) -> None:
         self._pool.shutdown(wait=False, cancel_futures=True)
+        for channel in self.channels:
+            channel.close()

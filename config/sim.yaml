@@ -10,6 +10,10 @@ sim:
     publish_clock: false           # publish /clock (sim time) for use_sim_time nodes
     state_publish_rate_hz: 100.0   # /joint_states
     imu_publish_rate_hz: 250.0     # imu/data and payload/displacement
+    trial_state_rate_hz: 50.0      # rates in trials (planner fitness: sim), per sim second:
+    trial_imu_rate_hz: 120.0       #   what the measurement needs; trials run ~100x real time
+    trial_payload_rate_hz: 60.0
+    reset_settle_time: 0.25        # s of sim time a reset holds the arm so the servo settles
     imu_frame_id: tool_imu
     tool_offset: 0.05              # m from the Q axis to the tool point (and its IMU)
     payload_mass: 0.05             # kg of liquid on the spring-damper; 0 = no payload

@@ -14,7 +14,16 @@ trajectory arrives, runs that trajectory unpaced (as fast as the machine allows)
 ``settle_time`` after its end, then freezes again until the next reset or trajectory.
 
 Physics runs in a thread of its own at ``physics_rate_hz``, paced to ``real_time_factor``;
-the ROS callbacks only swap the trajectory being followed, under a lock.
+the ROS callbacks (one SingleThreadedExecutor: they are few) only swap the trajectory being
+followed, under a lock. A frozen arm waits on an Event, so a trial's trajectory starts being
+simulated as soon as its callback has run, with no polling delay.
+
+Sensor rates are per simulated second: ``*_publish_rate_hz`` when paced, ``trial_*_rate_hz``
+during a trial. Trials run ~100x faster than real time, so the trial rates are the ones that
+decide how much the planner has to receive; they are kept as low as the measurement allows
+(IMU >= 100 Hz so the 20 Hz filtered acceleration peaks are right). The sensor messages are
+preallocated and only their changing fields are written; the joint state goes out last in a
+step, so a subscriber that has the step's joint state has also been sent its IMU sample.
 """
 
 from __future__ import annotations
@@ -30,7 +39,8 @@ from arm_traj_interfaces.srv import ResetArm
 from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -44,7 +54,9 @@ from .trajectory_follower import TrajectoryFollower, TrajectoryRejected, validat
 
 TRAJECTORY_TOPIC = "joint_trajectory_controller/joint_trajectory"
 RELIABLE = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
-SENSOR_QOS = QoSProfile(depth=100, reliability=QoSReliabilityPolicy.RELIABLE)
+# Deep enough for a whole trial (4 s at 120 Hz IMU is 480 samples): a trial runs ~100x real
+# time, and a subscriber that falls behind for a moment must not lose samples to KEEP_LAST.
+SENSOR_QOS = QoSProfile(depth=2000, reliability=QoSReliabilityPolicy.RELIABLE)
 MAX_LAG_S = 0.1  # wall time the physics may fall behind before it stops trying to catch up
 
 SCALAR_PARAMETERS: dict[str, tuple[float, float, float, str]] = {
@@ -53,11 +65,26 @@ SCALAR_PARAMETERS: dict[str, tuple[float, float, float, str]] = {
     "real_time_factor": (1.0, 0.0, 1000.0, "Sim seconds per wall second; 0 = unpaced."),
     "state_publish_rate_hz": (100.0, 1.0, 1000.0, "Rate of /joint_states (Hz)."),
     "imu_publish_rate_hz": (250.0, 1.0, 1000.0, "Rate of imu/data and payload/displacement."),
+    "trial_state_rate_hz": (50.0, 1.0, 1000.0, "Rate of /joint_states in trials (Hz sim time)."),
+    "trial_imu_rate_hz": (120.0, 1.0, 1000.0, "Rate of imu/data in trials (Hz sim time)."),
+    "trial_payload_rate_hz": (
+        60.0,
+        1.0,
+        1000.0,
+        "Rate of payload/displacement in trials (Hz sim time).",
+    ),
     "tool_offset": (0.05, 0.0, 0.3, "Tool point distance from the Q axis (m)."),
     "payload_mass": (0.05, 0.0, 5.0, "Mass of the sloshing payload (kg); 0 = none."),
     "payload_frequency_hz": (4.0, 0.1, 100.0, "Natural frequency of the payload (Hz)."),
     "payload_damping_ratio": (0.02, 0.0, 2.0, "Damping ratio of the payload."),
     "model_error": (0.1, -0.5, 1.0, "Relative mass error of the servo's model."),
+    "reset_settle_time": (
+        0.25,
+        0.0,
+        5.0,
+        "Sim seconds a reset holds the arm before answering, so the servo has taken up the "
+        "payload's weight (else every trial starts with a ~0.4 m/s^2 Z sag transient).",
+    ),
 }
 
 
@@ -96,6 +123,7 @@ class SimNode(Node):
         self.publish_clock = bool(value("publish_clock"))
         self.imu_frame_id = str(value("imu_frame_id"))
         self.real_time_factor = float(value("real_time_factor"))
+        self.reset_settle_time = float(value("reset_settle_time"))
         self.sim_config = SimConfig(
             physics_rate_hz=float(value("physics_rate_hz")),
             tool_offset_m=float(value("tool_offset")),
@@ -107,6 +135,9 @@ class SimNode(Node):
         rate = self.sim_config.physics_rate_hz
         self._state_every = max(1, round(rate / float(value("state_publish_rate_hz"))))
         self._imu_every = max(1, round(rate / float(value("imu_publish_rate_hz"))))
+        self._trial_state_every = max(1, round(rate / float(value("trial_state_rate_hz"))))
+        self._trial_imu_every = max(1, round(rate / float(value("trial_imu_rate_hz"))))
+        self._trial_payload_every = max(1, round(rate / float(value("trial_payload_rate_hz"))))
 
         self.sim = GantrySim(self.sim_config)
         initial = [float(v) for v in value("initial_positions")]
@@ -117,10 +148,20 @@ class SimNode(Node):
         self._time_base = 0.0  # sim time of the last reset, so stamps never go backwards
         self._epoch = time.time()  # wall time at sim time 0: stamps read like ROS time
         self._steps = 0
+        self._trial_steps = 0  # steps since the running trial started (its sample phase)
         self._frozen = False  # a trial reset waits for its trajectory without stepping
+        self._unfrozen = threading.Event()  # set whenever the physics may step
+        self._unfrozen.set()
         self._trial_settle = 0.0
         self._trial_end: float | None = None  # sim time at which a running trial freezes
 
+        self._state_message = JointState()
+        self._state_message.name = list(self.joint_names)
+        self._imu_message = conv.imu_msg(
+            conv.time_msg(0.0), self.imu_frame_id, (0.0, 0.0, 0.0, 1.0), (0.0,) * 3, (0.0,) * 3
+        )
+        self._payload_message = Vector3Stamped()
+        self._payload_message.header.frame_id = "world"
         group = MutuallyExclusiveCallbackGroup()
         self._state_publisher = self.create_publisher(JointState, "joint_states", SENSOR_QOS)
         self._imu_publisher = self.create_publisher(Imu, "imu/data", SENSOR_QOS)
@@ -183,14 +224,18 @@ class SimNode(Node):
                     start = stamp - self._epoch
                     if start + points.times[-1] < now:
                         raise TrajectoryRejected("the trajectory ends in the past (header.stamp)")
+                trial = self._frozen
                 initial = self._current_reference(now)
                 self._follower = TrajectoryFollower(points, start, initial)
                 if self._frozen:  # a trial: run it unpaced, then freeze once it has settled
                     self._trial_end = self._follower.end_time + self._trial_settle
+                    self._trial_steps = 0
                     self._frozen = False
-            self.get_logger().info(
-                f"following a trajectory of {len(times)} points, {points.times[-1]:.3f} s"
-            )
+                    self._unfrozen.set()
+            if not trial:  # rclpy's logger costs ~1 ms a call: not once per candidate
+                self.get_logger().info(
+                    f"following a trajectory of {len(times)} points, {points.times[-1]:.3f} s"
+                )
         except TrajectoryRejected as error:
             self.get_logger().error(f"trajectory rejected: {error}")
         except Exception as error:
@@ -207,9 +252,14 @@ class SimNode(Node):
             with self._lock:
                 self._time_base += self.sim.state.time
                 self.sim.reset(positions)
+                self._settle_at(positions)
                 self._follower = None
                 self._hold = (np.array(positions), np.zeros(4), np.zeros(4))
                 self._frozen = bool(request.trial)
+                if self._frozen:
+                    self._unfrozen.clear()
+                else:
+                    self._unfrozen.set()
                 self._trial_settle = settle_time
                 self._trial_end = None
                 response.sim_time = self._stamp()
@@ -217,6 +267,13 @@ class SimNode(Node):
         except Exception as error:
             response.success, response.message = False, str(error)
         return response
+
+    def _settle_at(self, positions: list[float]) -> None:
+        """Hold ``positions`` for reset_settle_time without publishing (part of the reset)."""
+        zeros = [0.0] * 4
+        for _ in range(round(self.reset_settle_time * self.sim_config.physics_rate_hz)):
+            self.sim.set_reference(positions, zeros, zeros)
+            self.sim.step()
 
     # -- physics ------------------------------------------------------------------------------
     def _physics_loop(self) -> None:
@@ -226,7 +283,8 @@ class SimNode(Node):
         next_wall = time.monotonic()
         while self._running:
             if self._frozen:
-                time.sleep(0.0005)
+                # Woken by the trajectory callback (or stop()); the timeout only re-checks.
+                self._unfrozen.wait(0.5)
                 next_wall = time.monotonic()
                 continue
             with self._lock:
@@ -240,13 +298,17 @@ class SimNode(Node):
                 self.sim.set_reference(position.tolist(), velocity.tolist(), acceleration.tolist())
                 state = self.sim.step()
                 self._steps += 1
-                sim_now = self.sim_time()
                 in_trial = self._trial_end is not None
-                if in_trial and self._trial_end is not None and sim_now >= self._trial_end:
+                if in_trial:
+                    self._trial_steps += 1
+                sim_now = self.sim_time()
+                trial_over = self._trial_end is not None and sim_now >= self._trial_end - 1e-9
+                if trial_over:
                     self._trial_end = None
                     self._frozen = True
+                    self._unfrozen.clear()
             try:
-                self._publish(state, sim_now, force_state=self._frozen)
+                self._publish(state, sim_now, in_trial, last_of_trial=trial_over)
             except Exception as error:
                 if self._running:
                     self.get_logger().error(f"publishing failed: {error!r}")
@@ -259,37 +321,55 @@ class SimNode(Node):
                 elif delay < -MAX_LAG_S:
                     next_wall = time.monotonic()  # fell behind: do not try to catch up
 
-    def _publish(self, state: Any, sim_now: float, force_state: bool = False) -> None:
-        """Publish what is due at this step; force_state also sends the joint state now (the
-        last step of a trial, so its end is always reported)."""
-        stamp = self._stamp(sim_now)
+    def _publish(
+        self, state: Any, sim_now: float, in_trial: bool, last_of_trial: bool = False
+    ) -> None:
+        """Publish what is due at this step (rates per simulated second, see the module doc).
+
+        last_of_trial sends every sensor now, so a trial's end is always reported."""
+        seconds, nanoseconds = divmod(round((self._epoch + sim_now) * 1e9), 1_000_000_000)
         if self._clock_publisher is not None:
-            self._clock_publisher.publish(Clock(clock=stamp))
-        if force_state or self._steps % self._state_every == 0:
-            self._state_publisher.publish(
-                conv.joint_state_msg(
-                    stamp, self.joint_names, state.positions, state.velocities, state.efforts
-                )
+            self._clock_publisher.publish(Clock(clock=conv.time_msg(self._epoch + sim_now)))
+        if in_trial:
+            count = self._trial_steps
+            state_due = last_of_trial or count % self._trial_state_every == 0
+            imu_due = last_of_trial or count % self._trial_imu_every == 0
+            payload_due = last_of_trial or count % self._trial_payload_every == 0
+        else:
+            state_due = self._steps % self._state_every == 0
+            imu_due = payload_due = self._steps % self._imu_every == 0
+        if imu_due:
+            imu = self._imu_message
+            imu.header.stamp.sec, imu.header.stamp.nanosec = seconds, nanoseconds
+            q, w, a = (
+                state.imu_orientation_xyzw,
+                state.imu_angular_velocity,
+                state.imu_linear_acceleration,
             )
-        if force_state or self._steps % self._imu_every == 0:
-            self._imu_publisher.publish(
-                conv.imu_msg(
-                    stamp,
-                    self.imu_frame_id,
-                    state.imu_orientation_xyzw,
-                    state.imu_angular_velocity,
-                    state.imu_linear_acceleration,
-                )
-            )
-            payload = Vector3Stamped()
-            payload.header.stamp = stamp
-            payload.header.frame_id = "world"
+            o = imu.orientation
+            o.x, o.y, o.z, o.w = float(q[0]), float(q[1]), float(q[2]), float(q[3])
+            r = imu.angular_velocity
+            r.x, r.y, r.z = float(w[0]), float(w[1]), float(w[2])
+            f = imu.linear_acceleration
+            f.x, f.y, f.z = float(a[0]), float(a[1]), float(a[2])
+            self._imu_publisher.publish(imu)
+        if payload_due:
+            payload = self._payload_message
+            payload.header.stamp.sec, payload.header.stamp.nanosec = seconds, nanoseconds
             payload.vector.x = float(state.payload_displacement[0])
             payload.vector.y = float(state.payload_displacement[1])
             self._payload_publisher.publish(payload)
+        if state_due:  # last: whoever has this step's joint state was also sent its IMU sample
+            joint_state = self._state_message
+            joint_state.header.stamp.sec, joint_state.header.stamp.nanosec = seconds, nanoseconds
+            joint_state.position = state.positions.tolist()
+            joint_state.velocity = state.velocities.tolist()
+            joint_state.effort = state.efforts.tolist()
+            self._state_publisher.publish(joint_state)
 
     def stop(self) -> None:
         self._running = False
+        self._unfrozen.set()
         if self._physics.is_alive():
             self._physics.join(timeout=2.0)
         self.sim.close()
@@ -300,10 +380,11 @@ def main(args: list[str] | None = None) -> int:
     node: SimNode | None = None
     try:
         node = SimNode()
-        executor = MultiThreadedExecutor(num_threads=2)
+        executor = SingleThreadedExecutor()
         executor.add_node(node)
         executor.spin()
-    except ValueError as error:
+    except (ValueError, ParameterException) as error:
+        # A YAML or -p value out of its declared range, of the wrong type or inconsistent.
         print(f"sim: invalid parameters: {error}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
