@@ -4,8 +4,9 @@ The planner node owns one :class:`SimEvaluator`; :func:`arm_traj_planner.planner
 as its Evaluator (a batch of trajectories in, one Measurement each out), so the measured fitness
 is one more evaluator behind the optimiser, not a second planner. Only topics and services a
 real arm also has are used: the JTC trajectory topic, /joint_states, imu/data (and, in the
-simulation, payload/displacement), plus the sim's reset service to put the arm at the start
-(on a real arm a return move does that: ``trial_reset: return_move``).
+simulation, payload/displacement), plus the sim's reset service to put the arm at the start.
+(A real arm has no reset: it would need a return move to the start before each candidate;
+that mode is not built yet.)
 
 Each arm is a :class:`SimChannel` in its own namespace, with its own threads, so arms never
 queue behind each other or behind the planner node's executor:
