@@ -20,6 +20,7 @@ START = (0.1, 0.1, 0.05, 0.0)
 GOAL = (0.4, 0.3, 0.15, math.pi / 2)
 GOAL_TOLERANCE = 1e-3  # m / rad: what the servo must reach at rest
 STARTUP_TIMEOUT_S = 60.0
+SETTLE_S = 0.5  # s after the planned end before the final error is read
 
 
 def run(optimizer: str = "rtppso", seed: int = 1) -> int:
@@ -45,6 +46,10 @@ def run(optimizer: str = "rtppso", seed: int = 1) -> int:
                 GOAL, GOAL_TOLERANCE, timeout=response.duration + 10.0
             )
             elapsed = time.monotonic() - began
+            # Judge the final error once the move is over and the servo has settled.
+            time.sleep(max(0.0, response.duration + SETTLE_S - (time.monotonic() - began)))
+            if reached is not None:
+                reached = client.positions or reached
             print()
             print(
                 f"move {START} -> {tuple(round(v, 4) for v in GOAL)} with {optimizer}, seed {seed}"
@@ -73,9 +78,13 @@ def run(optimizer: str = "rtppso", seed: int = 1) -> int:
                 print(f"demo: FAILED: /joint_states did not reach the goal: {client.positions}")
                 return 1
             error = max(abs(p - g) for p, g in zip(reached, GOAL, strict=True))
+            if error > GOAL_TOLERANCE:
+                print(f"demo: FAILED: the arm drifted from the goal after reaching it: {error:.2e}")
+                return 1
             print(
-                f"arm reached the goal {elapsed:.2f} s after the request "
-                f"(max joint error {error:.2e}); demo OK"
+                f"arm within {GOAL_TOLERANCE:g} of the goal {elapsed:.2f} s after the request; "
+                f"{SETTLE_S:g} s after the planned end the largest joint error is {error:.2e} "
+                "(m or rad); demo OK"
             )
             return 0
         finally:

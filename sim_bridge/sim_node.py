@@ -310,7 +310,9 @@ class SimNode(Node):
             try:
                 self._publish(state, sim_now, in_trial, last_of_trial=trial_over)
             except Exception as error:
-                if self._running:
+                # After Ctrl-C rclpy shuts the context down before main() stops this thread:
+                # that is the end of the run, not an error worth a line.
+                if self._running and self.context.ok():
                     self.get_logger().error(f"publishing failed: {error!r}")
                 return
             if step_wall and not in_trial:
