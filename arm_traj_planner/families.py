@@ -114,6 +114,8 @@ def _fit_decel_times(
     for _ in range(ULP_NUDGES):
         excess = accel_time + decel_time - duration
         over = (excess > 0.0) & (decel_time > 0.0)
+        if not over.any():
+            break
         lowered = np.maximum(0.0, np.nextafter(decel_time - excess, 0.0))
         decel_time = np.where(over, lowered, decel_time)
     return decel_time
@@ -127,6 +129,8 @@ def _cruise_times(
     for _ in range(ULP_NUDGES):
         excess = accel_time + cruise_time + decel_time - duration
         over = (excess > 0.0) & (cruise_time > 0.0)
+        if not over.any():
+            break
         lowered = np.maximum(0.0, np.nextafter(cruise_time - excess, 0.0))
         cruise_time = np.where(over, lowered, cruise_time)
     return cruise_time
