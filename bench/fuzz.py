@@ -590,9 +590,11 @@ def _chunk_worker(arguments: tuple[int, int, int]) -> Tally:
     return run_cases(seed, range(first, stop))
 
 
-def _chunks(seed: int, cases: int, size: int) -> Iterator[tuple[int, int, int]]:
-    for first in range(0, cases, size):
-        yield seed, first, min(cases, first + size)
+def _chunks(seed: int, cases: int, size: int, start: int = 0) -> Iterator[tuple[int, int, int]]:
+    """Chunks of the case indices start .. start + cases - 1."""
+    stop = start + cases
+    for first in range(start, stop, size):
+        yield seed, first, min(stop, first + size)
 
 
 def report(tally: Tally, elapsed: float, requested: int, workers: int) -> str:
@@ -654,14 +656,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--time-limit", type=float, default=0.0, help="s; stop after this (0 = run all)"
     )
     parser.add_argument("--case", type=int, default=None, help="replay one case")
+    parser.add_argument(
+        "--start",
+        type=int,
+        default=0,
+        help="first case index (split one long run over several processes or machines)",
+    )
     arguments = parser.parse_args(argv)
     if arguments.case is not None:
         return replay(arguments.seed, arguments.case)
 
-    print(f"fuzz: seed {arguments.seed}, mix {DEFAULT_MIX}, budgets {BUDGETS}", flush=True)
+    print(
+        f"fuzz: seed {arguments.seed}, cases {arguments.start} .. "
+        f"{arguments.start + arguments.cases - 1}, mix {DEFAULT_MIX}, budgets {BUDGETS}",
+        flush=True,
+    )
     began = time.perf_counter()
     tally = Tally()
-    chunks = _chunks(arguments.seed, arguments.cases, arguments.chunk)
+    chunks = _chunks(arguments.seed, arguments.cases, arguments.chunk, arguments.start)
     last_print = began
     with multiprocessing.get_context("fork").Pool(arguments.workers) as pool:
         for part in pool.imap_unordered(_chunk_worker, chunks):
