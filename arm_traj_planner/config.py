@@ -21,6 +21,7 @@ MOTIONS = ("joint", "line", "arc", "path")
 PROFILES = ("scurve", "trapezoid", "cycloidal")
 OPTIMIZERS = ("rtppso", "rtppso_literal", "pso", "ga", "analytic", "none")
 FITNESSES = ("model", "sim")
+TRIAL_RESETS = ("reset", "return_move")
 OBJECTIVES = (
     "peak_accel_normalized",
     "peak_accel",
@@ -231,6 +232,14 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         "namespace); candidates are spread over them in parallel.",
     ),
     ParameterSpec(
+        "trial_reset",
+        "reset",
+        "How an arm is put at a candidate's start for fitness 'sim': 'reset' (the simulated "
+        "arm's reset service, trials run faster than real time) or 'return_move' (a planned "
+        "move back, in real time: for an arm without a reset, such as a real one).",
+        choices=TRIAL_RESETS,
+    ),
+    ParameterSpec(
         "sim_timeout",
         5.0,
         "s an arm may take to answer before a request fails SIMULATOR_UNAVAILABLE.",
@@ -304,6 +313,7 @@ class PlannerConfig:
     optimizer_seed_baseline: bool = True
     optimizer_separable: bool = True
     sim_namespaces: tuple[str, ...] = ("/",)
+    trial_reset: str = "reset"
     sim_timeout: float = 5.0
     sim_settle_time: float = 1.0
     sim_filter_cutoff_hz: float = 20.0

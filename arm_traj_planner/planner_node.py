@@ -16,6 +16,7 @@ import sys
 import threading
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 import rclpy
@@ -37,7 +38,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from . import config as cfg
 from . import ros_conversions as conv
-from .planner import PlanningError, ResultCode, plan
+from .planner import Infeasible, PlanningError, PlanRequest, ResultCode, plan
 from .sim_evaluator import DrainedSubscriptions, SimEvaluator
 
 TRAJECTORY_TOPIC = "joint_trajectory_controller/joint_trajectory"
@@ -115,6 +116,7 @@ class PlannerNode(Node):
             settle_time=self._config.sim_settle_time,
             sample_rate_hz=self._config.sample_rate_hz,
             filter_cutoff_hz=self._config.sim_filter_cutoff_hz,
+            return_move=self._return_move if self._config.trial_reset == "return_move" else None,
         )
         self.create_service(
             PlanTrajectory,
@@ -129,6 +131,28 @@ class PlannerNode(Node):
             f"max_duration {self._config.max_duration} s"
         )
 
+    def _return_move(
+        self, current: Sequence[float], start: Sequence[float]
+    ) -> tuple[JointTrajectory, float]:
+        """A real arm's way back to a candidate's start (trial_reset: return_move): the
+        closed-form smoothest S-curve within max_duration, or the shortest if that is too
+        short for the distance."""
+        config = self._config
+        request = PlanRequest(
+            start=tuple(current),
+            goal=tuple(start),
+            optimizer="analytic",
+            profile="scurve",
+            objective="peak_accel_normalized",
+        )
+        try:
+            result = plan(request, config)
+        except Infeasible as error:
+            result = plan(replace(request, max_duration=error.shortest_duration), config)
+        return conv.trajectory_to_msg(
+            result.trajectory.joint_names, result.samples
+        ), result.duration
+
     # -- parameters ---------------------------------------------------------------------------
     def _on_set_parameters(self, parameters: Sequence[Parameter]) -> SetParametersResult:
         values = self._config.values()
@@ -139,10 +163,11 @@ class PlannerNode(Node):
             new_config = cfg.build_config(values)
         except cfg.ConfigError as error:
             return SetParametersResult(successful=False, reason=str(error))
-        if new_config.sim_namespaces != self._config.sim_namespaces:
-            return SetParametersResult(
-                successful=False, reason="sim_namespaces is fixed at start-up; restart the node"
-            )
+        for fixed in ("sim_namespaces", "trial_reset"):
+            if getattr(new_config, fixed) != getattr(self._config, fixed):
+                return SetParametersResult(
+                    successful=False, reason=f"{fixed} is fixed at start-up; restart the node"
+                )
         self.sim_evaluator.configure(
             new_config.sim_timeout, new_config.sim_settle_time, new_config.sample_rate_hz
         )

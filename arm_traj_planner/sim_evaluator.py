@@ -4,9 +4,11 @@ The planner node owns one :class:`SimEvaluator`; :func:`arm_traj_planner.planner
 as its Evaluator (a batch of trajectories in, one Measurement each out), so the measured fitness
 is one more evaluator behind the optimiser, not a second planner. Only topics and services a
 real arm also has are used: the JTC trajectory topic, /joint_states, imu/data (and, in the
-simulation, payload/displacement), plus the sim's reset service to put the arm at the start.
-(A real arm has no reset: it would need a return move to the start before each candidate;
-that mode is not built yet.)
+simulation, payload/displacement), plus, to put the arm at the start of each candidate, either
+the sim's reset service (``trial_reset: reset``: frozen until the candidate arrives, then run
+as fast as the machine allows) or, as a real arm driven by joint_trajectory_controller needs,
+a return move planned by the planner itself and run in real time (``trial_reset:
+return_move``); the candidate then starts at a stamped time just after the arm has settled.
 
 Each arm is a :class:`SimChannel` in its own namespace, with its own threads, so arms never
 queue behind each other or behind the planner node's executor:
@@ -26,6 +28,7 @@ from __future__ import annotations
 
 import contextlib
 import threading
+import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -33,6 +36,7 @@ from typing import Any
 
 import numpy as np
 from arm_traj_interfaces.srv import ResetArm
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -54,6 +58,13 @@ DRAIN_WAKE_NS = 100_000_000  # the drain thread re-checks for close() at least t
 STAMP_TOLERANCE_S = 1e-6  # stamps are rounded to the ns; this is the trial end's slack
 MAX_SAMPLE_GAP = 1.6  # an IMU gap this many nominal intervals long means samples were lost
 TRIAL_ATTEMPTS = 2  # a trial that lost samples is run once more before giving up
+
+
+ReturnMove = Callable[[Sequence[float], Sequence[float]], tuple[JointTrajectory, float]]
+"""(current joint positions, start) -> (a trajectory from current to start, its duration s)."""
+RETURN_TOLERANCE = 2e-3  # m or rad: close enough to the start to begin a candidate
+RETURN_SETTLE_S = 0.3  # s of rest after the return move, before the candidate starts
+START_LEAD_S = 0.1  # s between the arm's latest state stamp and the candidate's start stamp
 
 
 def _name(namespace: str, name: str) -> str:
@@ -156,8 +167,18 @@ class SimChannel:
 
     ``node`` is the planner node: the channel's nodes share its context and namespace."""
 
-    def __init__(self, node: Node, namespace: str, joint_names: Sequence[str], index: int) -> None:
+    def __init__(
+        self,
+        node: Node,
+        namespace: str,
+        joint_names: Sequence[str],
+        index: int,
+        return_move: ReturnMove | None = None,
+    ) -> None:
         self.namespace = namespace
+        self.return_move = return_move
+        self._latest: tuple[int, list[float]] | None = None  # (stamp ns, positions)
+        self._latest_event = threading.Event()
         self.joint_names = list(joint_names)
         self._joint_index: dict[str, int] | None = None
         self._lock = threading.Lock()
@@ -211,7 +232,7 @@ class SimChannel:
         stamp = _stamp_ns(message.header.stamp)
         with self._lock:
             buffers = self._buffers
-            if buffers is None or stamp < self._window_ns[0]:
+            if self.return_move is None and (buffers is None or stamp < self._window_ns[0]):
                 return
             if self._joint_index is None or len(message.name) != len(self._joint_index):
                 index = {name: i for i, name in enumerate(message.name)}
@@ -220,8 +241,14 @@ class SimChannel:
                 self._joint_index = index
             position = message.position
             order = self._joint_index
+            positions = [position[order[name]] for name in self.joint_names]
+            if self.return_move is not None:
+                self._latest = (stamp, positions)
+                self._latest_event.set()
+            if buffers is None or stamp < self._window_ns[0]:
+                return
             buffers.joint_times.append(stamp)
-            buffers.joint_positions.append([position[order[name]] for name in self.joint_names])
+            buffers.joint_positions.append(positions)
             if stamp >= self._window_ns[1] - STAMP_TOLERANCE_S * 1e9:
                 self._done.set()
 
@@ -284,7 +311,11 @@ class SimChannel:
         settle_time: float,
         timeout: float,
     ) -> None:
-        """Put the arm at ``start`` (a trial reset) and send it ``message``; returns at once."""
+        """Put the arm at ``start`` (a trial reset, or a return move) and send it ``message``;
+        returns once the candidate is on its way."""
+        if self.return_move is not None:
+            self._start_after_return_move(message, start, duration, settle_time, timeout)
+            return
         response = self.reset(start, trial=True, settle_time=settle_time, timeout=timeout)
         start_ns = _stamp_ns(response.sim_time)
         with self._lock:
@@ -292,6 +323,51 @@ class SimChannel:
             self._window_ns = (start_ns, start_ns + round((duration + settle_time) * 1e9))
             self._done.clear()
         message.header.stamp = conv.time_msg(0.0)  # start on receipt: the trial's start
+        self._publisher.publish(message)
+
+    def latest_state(self, timeout: float) -> tuple[int, list[float]]:
+        """(stamp ns, positions) of the arm's latest joint state; waits up to ``timeout``."""
+        if not self._latest_event.wait(timeout):
+            raise SimulatorUnavailable(f"arm '{self.label}' sent no joint state in {timeout} s")
+        with self._lock:
+            assert self._latest is not None
+            return self._latest
+
+    def _start_after_return_move(
+        self,
+        message: JointTrajectory,
+        start: Sequence[float],
+        duration: float,
+        settle_time: float,
+        timeout: float,
+    ) -> None:
+        """Bring the arm back to ``start`` with a planned move, let it settle, then schedule the
+        candidate at a stamp just ahead of the arm's clock and open the recording window."""
+        assert self.return_move is not None
+        _, here = self.latest_state(timeout)
+        if max(abs(a - b) for a, b in zip(here, start, strict=True)) > RETURN_TOLERANCE:
+            back, back_duration = self.return_move(here, start)
+            back.header.stamp = conv.time_msg(0.0)
+            self._publisher.publish(back)
+            deadline = time.monotonic() + back_duration + timeout
+            while True:
+                _, here = self.latest_state(timeout)
+                if max(abs(a - b) for a, b in zip(here, start, strict=True)) <= RETURN_TOLERANCE:
+                    break
+                if time.monotonic() > deadline:
+                    raise SimulatorUnavailable(
+                        f"arm '{self.label}' did not get back to the start within "
+                        f"{back_duration + timeout:.3g} s (at {here})"
+                    )
+                time.sleep(0.01)
+        time.sleep(RETURN_SETTLE_S)  # let what the return move excited die out first
+        stamp_ns, _ = self.latest_state(timeout)
+        start_ns = stamp_ns + round(START_LEAD_S * 1e9)
+        with self._lock:
+            self._buffers = _Buffers()
+            self._window_ns = (start_ns, start_ns + round((duration + settle_time) * 1e9))
+            self._done.clear()
+        message.header.stamp = Time(sec=start_ns // 1_000_000_000, nanosec=start_ns % 1_000_000_000)
         self._publisher.publish(message)
 
     def finish(self, wait: float) -> Recording:
@@ -362,7 +438,10 @@ class _Prepared:
 
 
 class SimEvaluator:
-    """Evaluator of the planner core that measures candidates on one or more arms."""
+    """Evaluator of the planner core that measures candidates on one or more arms.
+
+    return_move: None to put each arm at a candidate's start with the sim's trial reset; a
+    ReturnMove (current, start) -> (JointTrajectory, duration s) for arms without a reset."""
 
     def __init__(
         self,
@@ -373,9 +452,10 @@ class SimEvaluator:
         settle_time: float,
         sample_rate_hz: float,
         filter_cutoff_hz: float,
+        return_move: ReturnMove | None = None,
     ) -> None:
         self.channels = [
-            SimChannel(node, namespace, joint_names, index)
+            SimChannel(node, namespace, joint_names, index, return_move)
             for index, namespace in enumerate(namespaces)
         ]
         self.joint_names = list(joint_names)

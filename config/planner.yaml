@@ -32,6 +32,7 @@ planner:
     optimizer_separable: true          # per-axis swarms when the objective separates by axis
     # fitness: sim - candidates are measured on the arms in these namespaces, in parallel.
     sim_namespaces: ["/"]
+    trial_reset: reset           # 'reset' (sim, faster than real time) or 'return_move' (real arm)
     sim_timeout: 5.0             # s an arm may stay silent before SIMULATOR_UNAVAILABLE
     sim_settle_time: 1.0         # s recorded after each candidate, for residual vibration
     sim_filter_cutoff_hz: 20.0   # zero-phase low-pass of measured accelerations
