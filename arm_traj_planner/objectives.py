@@ -116,6 +116,17 @@ def limit_excess(
     return float(np.sum(excess))
 
 
+def trajectory_excess(trajectory: Any, limits: Limits) -> float:
+    """limit_excess of anything with peak_velocity / peak_acceleration / peak_jerk / duration."""
+    return limit_excess(
+        trajectory.peak_velocity,
+        trajectory.peak_acceleration,
+        trajectory.peak_jerk,
+        trajectory.duration,
+        limits,
+    )
+
+
 def _max_with_tie_break(values: NDArray[np.float64]) -> float:
     return float(np.max(values) + TIE_BREAK * np.mean(values))
 
@@ -284,13 +295,7 @@ def trajectory_fitness_function(
         values = np.empty(len(trajectories))
         feasible: list[int] = []
         for index, trajectory in enumerate(trajectories):
-            excess = limit_excess(
-                trajectory.peak_velocity,
-                trajectory.peak_acceleration,
-                trajectory.peak_jerk,
-                trajectory.duration,
-                limits,
-            )
+            excess = trajectory_excess(trajectory, limits)
             if excess > 0.0:
                 values[index] = penalized(excess)
             else:

@@ -33,8 +33,8 @@ from .objectives import (
     Evaluator,
     Weights,
     combine_axis_terms,
-    limit_excess,
     penalized,
+    trajectory_excess,
 )
 from .optimizers import IterationInfo, minimize, minimize_separable
 from .path_family import PathMoveFamily
@@ -345,13 +345,7 @@ def _refuse_limit_breaking(trajectory: Any, family: JointMoveFamily | PathMoveFa
     """The last line of defence: whatever path led here (baseline, closed form, optimiser,
     fallback), a trajectory whose planned peaks or duration break a limit is not returned."""
     limits = family.limits
-    excess = limit_excess(
-        trajectory.peak_velocity,
-        trajectory.peak_acceleration,
-        trajectory.peak_jerk,
-        trajectory.duration,
-        limits,
-    )
+    excess = trajectory_excess(trajectory, limits)
     if excess > 0.0 or trajectory.duration > limits.max_duration:
         raise LimitBreach(
             "internal error: the planned trajectory breaks a limit (total relative excess "

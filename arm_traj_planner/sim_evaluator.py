@@ -317,12 +317,19 @@ class SimChannel:
             self._start_after_return_move(message, start, duration, settle_time, timeout)
             return
         response = self.reset(start, trial=True, settle_time=settle_time, timeout=timeout)
-        start_ns = _stamp_ns(response.sim_time)
+        # Stamp 0 = start on receipt, which for a frozen trial arm is its reset time.
+        self._send(message, _stamp_ns(response.sim_time), duration + settle_time, stamp_ns=0)
+
+    def _send(
+        self, message: JointTrajectory, start_ns: int, window_s: float, stamp_ns: int
+    ) -> None:
+        """Open the recording window [start_ns, start_ns + window_s] and publish ``message``
+        with header stamp ``stamp_ns`` (0 = start on receipt)."""
         with self._lock:
             self._buffers = _Buffers()
-            self._window_ns = (start_ns, start_ns + round((duration + settle_time) * 1e9))
+            self._window_ns = (start_ns, start_ns + round(window_s * 1e9))
             self._done.clear()
-        message.header.stamp = conv.time_msg(0.0)  # start on receipt: the trial's start
+        message.header.stamp = Time(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000)
         self._publisher.publish(message)
 
     def latest_state(self, timeout: float) -> tuple[int, list[float]]:
@@ -363,12 +370,7 @@ class SimChannel:
         time.sleep(RETURN_SETTLE_S)  # let what the return move excited die out first
         stamp_ns, _ = self.latest_state(timeout)
         start_ns = stamp_ns + round(START_LEAD_S * 1e9)
-        with self._lock:
-            self._buffers = _Buffers()
-            self._window_ns = (start_ns, start_ns + round((duration + settle_time) * 1e9))
-            self._done.clear()
-        message.header.stamp = Time(sec=start_ns // 1_000_000_000, nanosec=start_ns % 1_000_000_000)
-        self._publisher.publish(message)
+        self._send(message, start_ns, duration + settle_time, stamp_ns=start_ns)
 
     def finish(self, wait: float) -> Recording:
         """Wait up to ``wait`` s for the running trial to end; its Recording.
