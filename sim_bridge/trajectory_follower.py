@@ -110,26 +110,24 @@ def validate(
     return TrajectoryPoints(time_array, position_table, velocity_table, acceleration_table)
 
 
-def _hermite_segment(
-    duration: float,
+def _quintic_coefficients(
+    durations: FloatArray,
     start: tuple[FloatArray, FloatArray, FloatArray],
     end: tuple[FloatArray, FloatArray, FloatArray],
-    elapsed: float,
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Quintic Hermite from (p, v, a) at 0 to (p, v, a) at ``duration``, evaluated at elapsed."""
+) -> FloatArray:
+    """(segments, 6, joints) coefficients c0..c5 of each segment's quintic Hermite: position
+    c0 + c1 s + ... + c5 s^5 matching p, v, a at both ends of a segment lasting T (s);
+    zero-length segments get zeros (they are never used)."""
     p0, v0, a0 = start
     p1, v1, a1 = end
-    T = duration
-    s = elapsed
-    # Coefficients of p(s) = c0 + c1 s + ... + c5 s^5 matching both ends' p, v, a.
+    T = np.where(durations > 0.0, durations, 1.0)[:, None]
     c0, c1, c2 = p0, v0, a0 / 2.0
     c3 = (20 * (p1 - p0) - (8 * v1 + 12 * v0) * T - (3 * a0 - a1) * T**2) / (2 * T**3)
     c4 = (30 * (p0 - p1) + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T**2) / (2 * T**4)
     c5 = (12 * (p1 - p0) - 6 * (v1 + v0) * T - (a0 - a1) * T**2) / (2 * T**5)
-    position = c0 + s * (c1 + s * (c2 + s * (c3 + s * (c4 + s * c5))))
-    velocity = c1 + s * (2 * c2 + s * (3 * c3 + s * (4 * c4 + s * 5 * c5)))
-    acceleration = 2 * c2 + s * (6 * c3 + s * (12 * c4 + s * 20 * c5))
-    return position, velocity, acceleration
+    coefficients = np.stack([c0, c1, c2, c3, c4, c5], axis=1)
+    coefficients[durations <= 0.0] = 0.0
+    return coefficients
 
 
 class TrajectoryFollower:
@@ -158,6 +156,13 @@ class TrajectoryFollower:
         )
         # Points given without velocities: JTC interpolates linearly; do so, with zero v/a.
         self._linear = points.velocities is None
+        # The quintic of every segment, computed once: the physics loop asks for a reference
+        # every step (1 kHz), and rebuilding the coefficients each time cost a third of it.
+        self._coefficients = _quintic_coefficients(
+            np.diff(self._knot_times),
+            (self._knot_positions[:-1], self._knot_velocities[:-1], self._knot_accelerations[:-1]),
+            (self._knot_positions[1:], self._knot_velocities[1:], self._knot_accelerations[1:]),
+        )
 
     @property
     def end_time(self) -> float:
@@ -189,14 +194,9 @@ class TrajectoryFollower:
             fraction = (elapsed - t0) / (t1 - t0)
             p0, p1 = self._knot_positions[segment], self._knot_positions[segment + 1]
             return p0 + fraction * (p1 - p0), (p1 - p0) / (t1 - t0), np.zeros_like(p0)
-        start = (
-            self._knot_positions[segment],
-            self._knot_velocities[segment],
-            self._knot_accelerations[segment],
-        )
-        end = (
-            self._knot_positions[segment + 1],
-            self._knot_velocities[segment + 1],
-            self._knot_accelerations[segment + 1],
-        )
-        return _hermite_segment(t1 - t0, start, end, elapsed - t0)
+        c0, c1, c2, c3, c4, c5 = self._coefficients[segment]
+        s = elapsed - t0
+        position = c0 + s * (c1 + s * (c2 + s * (c3 + s * (c4 + s * c5))))
+        velocity = c1 + s * (2 * c2 + s * (3 * c3 + s * (4 * c4 + s * 5 * c5)))
+        acceleration = 2 * c2 + s * (6 * c3 + s * (12 * c4 + s * 20 * c5))
+        return position, velocity, acceleration
