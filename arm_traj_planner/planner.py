@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Any
 
@@ -536,11 +536,6 @@ def _optimize(
         best_x, best_fitness = baseline_x, baseline_fitness
         message = "the optimiser found no candidate within the limits; returned the baseline"
     return best_x, best_fitness, tuple(float(v) for v in result.history), result.nfev, message
-
-
-def with_defaults(request: PlanRequest, **changes: Any) -> PlanRequest:
-    """A copy of ``request`` with some fields changed (convenience for callers and tests)."""
-    return replace(request, **changes)
 
 
 __all__ = [

@@ -188,7 +188,11 @@ class PlannerNode(Node):
             with self._state_lock:
                 latest = None if self._latest_positions is None else list(self._latest_positions)
             result = plan(
-                conv.request_from_msg(request, latest), config, evaluator=self.sim_evaluator
+                conv.request_from_msg(request, latest),
+                config,
+                evaluator=self.sim_evaluator,
+                # A node shutting down stops a long (sim) plan at its next iteration.
+                should_stop=lambda: not self.context.ok(),
             )
             conv.fill_response(response, result)
             if request.execute:

@@ -233,3 +233,21 @@ def test_trapezoid_candidates_are_not_penalised_for_their_unlimited_jerk():
     )
     assert result.fitness < 1.0  # a feasible normalised peak, not the infeasible offset
     assert math.isinf(result.peak_jerk[0])
+
+
+def test_should_stop_cancels_between_iterations():
+    from arm_traj_planner.planner import Cancelled
+
+    calls = []
+
+    def stop_after_two() -> bool:
+        calls.append(1)
+        return len(calls) >= 2
+
+    with pytest.raises(Cancelled):
+        plan(
+            PlanRequest(start=START, goal=GOAL, optimizer="pso", seed=1),
+            CONFIG,
+            should_stop=stop_after_two,
+        )
+    assert len(calls) == 2  # polled once per iteration, stopped at the second
