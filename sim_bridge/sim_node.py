@@ -19,7 +19,8 @@ followed, under a lock. A frozen arm waits on an Event, so a trial's trajectory 
 simulated as soon as its callback has run, with no polling delay.
 
 Sensor rates are per simulated second: ``*_publish_rate_hz`` when paced, ``trial_*_rate_hz``
-during a trial. Trials run ~100x faster than real time, so the trial rates are the ones that
+during a trial. Trials run many times faster than real time (about 25x at 240 Hz on a 2-core
+machine, bench/sim.py), so the trial rates are the ones that
 decide how much the planner has to receive; they are kept as low as the measurement allows
 (IMU >= 100 Hz so the 20 Hz filtered acceleration peaks are right). The sensor messages are
 preallocated and only their changing fields are written; the joint state goes out last in a
@@ -54,8 +55,8 @@ from .trajectory_follower import TrajectoryFollower, TrajectoryRejected, validat
 
 TRAJECTORY_TOPIC = "joint_trajectory_controller/joint_trajectory"
 RELIABLE = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
-# Deep enough for a whole trial (4 s at 120 Hz IMU is 480 samples): a trial runs ~100x real
-# time, and a subscriber that falls behind for a moment must not lose samples to KEEP_LAST.
+# Deep enough for a whole trial (4 s at 120 Hz IMU is 480 samples): a trial runs far faster
+# than real time, and a subscriber that falls behind for a moment must not lose samples to KEEP_LAST.
 SENSOR_QOS = QoSProfile(depth=2000, reliability=QoSReliabilityPolicy.RELIABLE)
 MAX_LAG_S = 0.1  # wall time the physics may fall behind before it stops trying to catch up
 
