@@ -56,7 +56,8 @@ from .trajectory_follower import TrajectoryFollower, TrajectoryRejected, validat
 TRAJECTORY_TOPIC = "joint_trajectory_controller/joint_trajectory"
 RELIABLE = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
 # Deep enough for a whole trial (4 s at 120 Hz IMU is 480 samples): a trial runs far faster
-# than real time, and a subscriber that falls behind for a moment must not lose samples to KEEP_LAST.
+# than real time, and a subscriber that falls behind for a moment must not lose samples to
+# KEEP_LAST.
 SENSOR_QOS = QoSProfile(depth=2000, reliability=QoSReliabilityPolicy.RELIABLE)
 MAX_LAG_S = 0.1  # wall time the physics may fall behind before it stops trying to catch up
 
