@@ -16,27 +16,14 @@ multi-segment ends a round-off from rest) are fixed, not excused.
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import pytest
+from bench_loader import load_bench
 
-FUZZ_PATH = Path(__file__).resolve().parents[1] / "bench" / "fuzz.py"
 SEED = 6
 CASES = 10_000
 
 
-def _load_fuzz():
-    spec = importlib.util.spec_from_file_location("arm_traj_planner_bench_fuzz", FUZZ_PATH)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up by name
-    spec.loader.exec_module(module)
-    return module
-
-
-fuzz = _load_fuzz()
+fuzz = load_bench("fuzz")
 
 
 @pytest.fixture(scope="module")

@@ -8,27 +8,15 @@ or requests). Timing is printed by the bench, never asserted here.
 
 from __future__ import annotations
 
-import importlib.util
 import os
-import sys
-from pathlib import Path
 
 import pytest
+from bench_loader import load_bench
 
 pytestmark = pytest.mark.ros
 
-LOAD_PATH = Path(__file__).resolve().parents[1] / "bench" / "load.py"
 CLIENTS = 4
 REQUESTS = 10
-
-
-def _load_bench():
-    spec = importlib.util.spec_from_file_location("arm_traj_planner_bench_load", LOAD_PATH)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up by name
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +39,7 @@ def planner_only(tmp_path_factory):
 
 def test_parallel_clients_get_their_own_answers_and_none_is_lost(planner_only):
     bringup, log_dir = planner_only
-    load = _load_bench()
+    load = load_bench("load")
     result = load.run_load(CLIENTS, REQUESTS, seed=11, timeout=60.0, ready_timeout=60.0)
     print(result.summary())
     assert not bringup.failed(), "\n".join(p.read_text() for p in log_dir.glob("*.log"))
