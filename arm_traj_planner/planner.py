@@ -113,6 +113,11 @@ class PlanRequest:
     seed: int = 0
     waypoints: Sequence[float] = ()
     segment_motions: Sequence[str] = ()
+    blend_radii: Sequence[float] = ()
+    shaper: str = ""
+    vibration_frequency: float = 0.0
+    vibration_damping: float = 0.0
+    vibration_band: float = 0.0
     start_is_joints: bool = False
 
 

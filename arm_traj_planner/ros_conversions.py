@@ -99,6 +99,11 @@ def request_from_msg(request: Any, latest_positions: Sequence[float] | None) -> 
         seed=int(request.seed),
         waypoints=list(request.waypoints),
         segment_motions=list(request.segment_motions),
+        blend_radii=list(request.blend_radii),
+        shaper=request.shaper,
+        vibration_frequency=request.vibration_frequency,
+        vibration_damping=request.vibration_damping,
+        vibration_band=request.vibration_band,
         start_is_joints=start_is_joints,
     )
 
