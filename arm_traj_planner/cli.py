@@ -98,6 +98,25 @@ def build_parser() -> argparse.ArgumentParser:
     plan_parser.add_argument("--profile", default="", help="scurve, trapezoid or cycloidal")
     plan_parser.add_argument("--optimizer", default="", help="rtppso, pso, ga, analytic, none")
     plan_parser.add_argument("--objective", default="", help="objective name (default: config)")
+    plan_parser.add_argument(
+        "--vibration-frequency",
+        type=float,
+        default=0.0,
+        help="Hz of the payload's slosh mode; 0 = parameter payload_frequency_hz",
+    )
+    plan_parser.add_argument(
+        "--vibration-damping",
+        type=float,
+        default=0.0,
+        help="damping ratio of the slosh mode; 0 = parameter, negative = undamped (0)",
+    )
+    plan_parser.add_argument(
+        "--vibration-band",
+        type=float,
+        default=0.0,
+        help="relative band half-width b (worst case over f(1-b)..f(1+b)); 0 = parameter, "
+        "negative = the one frequency (b = 0)",
+    )
     plan_parser.add_argument("--seed", type=int, default=0, help="0 = nondeterministic")
     plan_parser.add_argument(
         "--config", default=None, help="planner YAML (default: config/planner.yaml)"
@@ -133,6 +152,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         optimizer=arguments.optimizer,
         objective=arguments.objective,
         seed=arguments.seed,
+        vibration_frequency=arguments.vibration_frequency,
+        vibration_damping=arguments.vibration_damping,
+        vibration_band=arguments.vibration_band,
     )
     try:
         result = plan(request, config)

@@ -261,6 +261,29 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         high=500.0,
     ),
     ParameterSpec(
+        "payload_frequency_hz",
+        4.0,
+        "Natural frequency of the payload's slosh mode (Hz) for objective "
+        "'residual_vibration' with fitness 'model' and for shaped profiles.",
+        low=0.05,
+        high=100.0,
+    ),
+    ParameterSpec(
+        "payload_damping_ratio",
+        0.02,
+        "Damping ratio zeta of the payload's slosh mode (liquids: about 0.01-0.03).",
+        low=0.0,
+        high=0.9,
+    ),
+    ParameterSpec(
+        "payload_frequency_band",
+        0.1,
+        "Relative half-width b of the frequency band the residual is guarded over: worst case "
+        "over payload_frequency_hz * (1 - b) .. (1 + b); 0 = that one frequency.",
+        low=0.0,
+        high=0.9,
+    ),
+    ParameterSpec(
         "weight_acceleration",
         1.0,
         "Weight of normalised peak |a| in 'weighted'.",
@@ -317,6 +340,9 @@ class PlannerConfig:
     sim_timeout: float = 5.0
     sim_settle_time: float = 1.0
     sim_filter_cutoff_hz: float = 20.0
+    payload_frequency_hz: float = 4.0
+    payload_damping_ratio: float = 0.02
+    payload_frequency_band: float = 0.1
 
     def values(self) -> dict[str, Any]:
         """The parameter values as a plain mapping (the inverse of :func:`build_config`)."""

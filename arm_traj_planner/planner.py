@@ -39,6 +39,7 @@ from .objectives import (
 from .optimizers import IterationInfo, minimize, minimize_separable
 from .path_family import PathMoveFamily
 from .paths import ArcPath, LinePath, PathError
+from .payload import PayloadMode
 from .profiles import InfeasibleError, ProfileError
 from .trajectory import Samples, Trajectory, sample
 
@@ -171,6 +172,7 @@ class _Resolved:
     seed: int
     segments: tuple[SegmentSpec, ...] = ()
     start_is_joints: bool = False
+    payload: PayloadMode = field(default_factory=PayloadMode)
 
 
 def _vector(name: str, values: Sequence[float], length: int) -> NDArray[np.float64]:
@@ -191,6 +193,56 @@ def _choice(name: str, value: str, default: str, choices: Sequence[str]) -> str:
     if chosen not in choices:
         raise InvalidRequest(f"unknown {name} '{chosen}'; expected one of {', '.join(choices)}")
     return chosen
+
+
+def _number(name: str, value: float) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise InvalidRequest(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise InvalidRequest(f"{name} is {number}: it must be finite")
+    return number
+
+
+def _ranged(name: str, value: float, parameter: str) -> float:
+    spec = cfg.PARAMETER_BY_NAME[parameter]
+    assert spec.low is not None and spec.high is not None
+    if not spec.low <= value <= spec.high:
+        raise InvalidRequest(
+            f"{name} = {value:g} is outside [{spec.low:g}, {spec.high:g}] "
+            f"(the range of parameter '{parameter}')"
+        )
+    return value
+
+
+def resolve_payload(request: PlanRequest, config: cfg.PlannerConfig) -> PayloadMode:
+    """The request's slosh mode: 0 = the parameter (as every number of the srv). Because 0
+    cannot also mean "none", a NEGATIVE vibration_band asks for b = 0 (the one frequency) and
+    a negative vibration_damping for zeta = 0 (undamped); a negative frequency is an error."""
+    frequency = _number("vibration_frequency", request.vibration_frequency)
+    damping = _number("vibration_damping", request.vibration_damping)
+    band = _number("vibration_band", request.vibration_band)
+    if frequency < 0.0:
+        raise InvalidRequest(f"vibration_frequency must be > 0 Hz (0 = parameter), got {frequency}")
+    frequency = (
+        config.payload_frequency_hz
+        if frequency == 0.0
+        else _ranged("vibration_frequency", frequency, "payload_frequency_hz")
+    )
+    if damping == 0.0:
+        damping = config.payload_damping_ratio
+    elif damping < 0.0:
+        damping = 0.0
+    else:
+        damping = _ranged("vibration_damping", damping, "payload_damping_ratio")
+    if band == 0.0:
+        band = config.payload_frequency_band
+    elif band < 0.0:
+        band = 0.0
+    else:
+        band = _ranged("vibration_band", band, "payload_frequency_band")
+    return PayloadMode(frequency, damping, band)
 
 
 def resolve_request(request: PlanRequest, config: cfg.PlannerConfig) -> _Resolved:
@@ -261,6 +313,7 @@ def resolve_request(request: PlanRequest, config: cfg.PlannerConfig) -> _Resolve
         request.seed,
         segments,
         request.start_is_joints,
+        resolve_payload(request, config),
     )
 
 

@@ -24,6 +24,11 @@ planner:
     rtppso_w_max: 1.0
     rtppso_alpha: 2.05
     rtppso_beta: 0.5
+    # The payload's slosh mode (a vial of liquid): residual_vibration with fitness: model, and
+    # the shaped profile, guard the worst case over f (1 - b) .. f (1 + b).
+    payload_frequency_hz: 4.0        # Hz (4 Hz: a 50 mm beaker; lab vials 5-10 Hz)
+    payload_damping_ratio: 0.02      # zeta of liquid slosh (about 0.01-0.03)
+    payload_frequency_band: 0.1      # b: the frequency is known only to +-10 %
     weight_acceleration: 1.0
     weight_jerk: 0.1
     weight_duration: 0.0

@@ -61,6 +61,11 @@ CASES = [
     ("unknown objective", [*START, *GOAL, "--objective", "beauty"], 1, "objective"),
     ("seed too large", [*START, *GOAL, "--seed", str(2**32)], 1, "seed"),
     ("negative seed", [*START, *GOAL, "--seed", "-1"], 1, "seed"),
+    ("negative frequency", [*START, *GOAL, "--vibration-frequency", "-4"], 1, "vibration_freq"),
+    ("frequency too high", [*START, *GOAL, "--vibration-frequency", "1e4"], 1, "vibration_freq"),
+    ("band too wide", [*START, *GOAL, "--vibration-band", "0.95"], 1, "vibration_band"),
+    ("damping over 0.9", [*START, *GOAL, "--vibration-damping", "2"], 1, "vibration_damping"),
+    ("NaN band", [*START, *GOAL, "--vibration-band", "nan"], 1, "vibration_band"),
     ("path without waypoints", [*START, "--motion", "path", "--segments", "line"], 1, "waypoints"),
 ]
 
