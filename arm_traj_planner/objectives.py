@@ -22,9 +22,16 @@ Objectives (selected by name in YAML or per request):
 - ``residual_vibration``: peak payload displacement after the move (m); ``fitness: sim`` only.
 - ``weighted``: w_a * normalised peak |a| + w_j * normalised peak |j| + w_t * T / max_duration.
 
-The max-over-axes objectives add ``TIE_BREAK`` times the mean over the axes: without it only
-the worst axis counts and the others may keep any (rougher) profile at no cost; with it every
-axis is driven to its own smoothest profile. The reported fitness includes that small term.
+Every objective carries a tie-break of relative size ``TIE_BREAK``, in its own scale, so the
+reported fitness stays within 0.1 % of the quantity it names whatever its unit:
+
+- the max-over-axes objectives add ``TIE_BREAK`` times the mean over the axes (the same values,
+  never larger than the max): without it only the worst axis counts and the others may keep any
+  (rougher) profile at no cost; with it every axis is driven to its own smoothest profile;
+- ``duration`` and ``residual_vibration`` are multiplied by ``1 + TIE_BREAK * max(a_i / a_max_i)``
+  (the ratio is at most 1 for a feasible candidate): among equal values prefer the smoother one.
+  An added constant would not do: a residual of a few micrometres is smaller than 1e-3 x 0.1,
+  and the tie-break would become the objective (issue 9).
 """
 
 from __future__ import annotations
@@ -131,6 +138,12 @@ def _max_with_tie_break(values: NDArray[np.float64]) -> float:
     return float(np.max(values) + TIE_BREAK * np.mean(values))
 
 
+def _scaled_tie_break(primary: Any, acceleration_ratio_max: Any) -> Any:
+    """primary (any unit) x (1 + TIE_BREAK x the largest a_i / a_max_i): a tie-break relative
+    to the primary's own scale (scalars or arrays alike)."""
+    return primary * (1.0 + TIE_BREAK * acceleration_ratio_max)
+
+
 def objective_value(
     name: str, measurement: Measurement, limits: Limits, weights: Weights = Weights()
 ) -> float:
@@ -146,11 +159,13 @@ def objective_value(
         return _max_with_tie_break(jerk_ratio)
     if name == "duration":
         # Among equally fast candidates prefer the smoother one.
-        return measurement.duration + TIE_BREAK * float(np.max(acceleration_ratio))
+        return float(_scaled_tie_break(measurement.duration, float(np.max(acceleration_ratio))))
     if name == "residual_vibration":
         if measurement.residual_vibration is None:
             raise ValueError("objective 'residual_vibration' needs fitness 'sim' (a payload)")
-        return measurement.residual_vibration + TIE_BREAK * float(np.max(acceleration_ratio))
+        return float(
+            _scaled_tie_break(measurement.residual_vibration, float(np.max(acceleration_ratio)))
+        )
     if name == "weighted":
         return (
             weights.acceleration * float(np.max(acceleration_ratio))
@@ -228,7 +243,7 @@ def objective_values(
     if name == "peak_jerk":
         return _max_with_tie_break_rows(jerk_ratio)
     if name == "duration":
-        return duration + TIE_BREAK * np.max(acceleration_ratio, axis=1)
+        return _scaled_tie_break(duration, np.max(acceleration_ratio, axis=1))
     if name == "weighted":
         return (
             weights.acceleration * np.max(acceleration_ratio, axis=1)

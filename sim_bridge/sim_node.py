@@ -290,6 +290,8 @@ class SimNode(Node):
                 next_wall = time.monotonic()
                 continue
             with self._lock:
+                if self._frozen:  # a trial reset froze the arm while this thread waited here:
+                    continue  # one more step would start the trial a step late
                 now = self.sim_time()
                 # The servo compares the reference with the state at the start of the step.
                 reference = self._current_reference(now)
