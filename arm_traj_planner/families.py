@@ -48,6 +48,8 @@ from .profiles import (
     DoubleS,
     InfeasibleError,
     Profile1D,
+    ProfileError,
+    cycloidal_least_peak_ramp,
     shortest_duration,
 )
 from .trajectory import JointSpaceTrajectory
@@ -78,7 +80,7 @@ SEPARABLE_OBJECTIVES = ("peak_accel_normalized", "peak_accel", "peak_jerk")
 ANALYTIC_OBJECTIVES = {
     "scurve": ("peak_accel_normalized", "peak_accel", "peak_jerk", "duration"),
     "trapezoid": ("peak_accel_normalized", "peak_accel", "duration"),
-    "cycloidal": ("peak_accel_normalized", "peak_accel"),
+    "cycloidal": ("peak_accel_normalized", "peak_accel", "peak_jerk"),
 }
 
 
@@ -438,8 +440,11 @@ class JointMoveFamily:
 
         - peak_accel, peak_accel_normalized: per axis the least peak |a| in T = max_duration
           (scurve: a*(J) = J/2 (T/2 - sqrt(T^2/4 - 8D/(J T))); trapezoid: 4D/T^2; cycloidal:
-          8D/T^2 at t1 = t2 = T/2). Minimising every axis minimises the largest one too.
-        - peak_jerk (scurve): 32D/T^2 per axis, the symmetric 4-segment profile.
+          2D / ((1 - c) c T^2) at t1 = 1 - t2 = c = min(1/2, 1 - D/(v_max T)), i.e. 8D/T^2 at
+          t1 = t2 = 1/2 unless the move must cruise at v_max). Minimising every axis minimises
+          the largest one too.
+        - peak_jerk: scurve 32D/T^3 per axis, the symmetric 4-segment profile; cycloidal the
+          same shape as for peak |a|, which is also its family's least peak |j|.
         - duration: every axis synchronised at the shortest feasible duration.
         Returns None when the closed-form profile of some axis breaks another limit.
         """
@@ -466,7 +471,10 @@ class JointMoveFamily:
         axis_limits = limits if with_jerk else _without_jerk(limits)
         try:
             if self.profile == "cycloidal":
-                u = np.array([0.5, 0.0])
+                ramp = cycloidal_least_peak_ramp(q1 - q0, duration, limits.v_max)
+                u = self._cycloidal_axis_x(ramp)
+                if u is None:
+                    return None
                 profile: Profile1D = self._axis_profile(q0, q1, duration, u)
             elif objective == "duration":
                 profile = DoubleS.synchronized(q0, q1, axis_limits, duration)
@@ -475,13 +483,28 @@ class JointMoveFamily:
                 profile = DoubleS.fixed_time(q0, q1, duration, quarter, quarter, 1.0, 1.0)
             else:
                 profile = DoubleS.min_peak_acceleration(q0, q1, axis_limits, duration)
-        except InfeasibleError:
+        except ProfileError:  # InfeasibleError included
             return None
         if _limit_ratio(profile, limits, with_jerk) > 1.0 + 1e-9:
+            # The closed form is also the least peak |j| of its family (see
+            # cycloidal_least_peak_ramp): if it breaks a limit, every member does.
             return None
         if isinstance(profile, DoubleS):
             return self.encode_axis(profile)
-        return np.array([0.5, 0.0])
+        return u
+
+    @staticmethod
+    def _cycloidal_axis_x(ramp: float) -> NDArray[np.float64] | None:
+        """Decision variables of the symmetric cycloidal shape t1 = 1 - t2 = ``ramp``, or None
+        when the box (whose margins keep every phase longer than 1e-3 T) cannot hold it."""
+        u_accel = ramp
+        u_cruise = (1.0 - 2.0 * ramp) / (1.0 - ramp)
+        if not (
+            U_ACCEL_BOUNDS[0] <= u_accel <= U_ACCEL_BOUNDS[1]
+            and U_CRUISE_BOUNDS[0] <= u_cruise <= U_CRUISE_BOUNDS[1]
+        ):
+            return None
+        return np.array([u_accel, u_cruise])
 
 
 def _without_jerk(limits: AxisLimits) -> AxisLimits:

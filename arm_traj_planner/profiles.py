@@ -35,6 +35,7 @@ __all__ = [
     "Profile1D",
     "ProfileError",
     "cycloidal_least_peak_acceleration",
+    "cycloidal_least_peak_ramp",
     "least_peak_acceleration",
     "least_peak_acceleration_with_jerk_limit",
     "least_peak_jerk",
@@ -1027,8 +1028,49 @@ def least_peak_acceleration_with_jerk_limit(
     return 4.0 * distance / (duration * (0.5 * duration + math.sqrt(discriminant)))
 
 
-def cycloidal_least_peak_acceleration(distance: float, duration: float) -> float:
-    """8 |D| / T^2: least peak |a| of a :class:`Cycloidal` move (t1 = t2 = 0.5), units/s^2."""
+def cycloidal_least_peak_ramp(
+    distance: float, duration: float, max_velocity: float = math.inf
+) -> float:
+    """Ramp fraction c of the :class:`Cycloidal` move of least peak |a| (and |j|) in T.
+
+    The move is symmetric, t1 = 1 - t2 = c, with ``c = min(1/2, 1 - |D| / (v_max T))``: the
+    no-cruise shape t1 = t2 = 1/2 when it keeps the velocity limit, else the cruise at exactly
+    v_max. Derivation (Eq. 22-26, normalised time): with ramps r1 = t1 and r2 = 1 - t2 (their
+    sum s <= 1 since t1 <= t2) the peak speed is 2D / ((2 - s) T), which depends on s alone, so
+    the velocity limit reads s <= 2 (1 - D / (v_max T)); the peak |a| is
+    4D / ((2 - s) min(r1, r2) T^2) and the peak |j| is 2 pi 2D / ((2 - s) min(r1, r2)^2 T^3).
+    Both fall as s grows and as min(r1, r2) grows, and min(r1, r2) <= s/2 with equality when
+    r1 = r2: so the largest symmetric s allowed is optimal for peak |a| and peak |j| at once.
+    Hence if this shape breaks the acceleration or jerk limit, no cycloidal move of duration T
+    keeps them.
+
+    Raises:
+        ProfileError: if ``|D| >= v_max T`` (c <= 0: no cycloidal move is that fast).
+    """
     distance = abs(_finite("distance", distance))
     duration = _positive("duration", duration)
-    return 8.0 * distance / duration**2
+    if not (isinstance(max_velocity, (int, float)) and max_velocity == math.inf):
+        max_velocity = _positive("max_velocity", max_velocity)
+    ramp = min(0.5, 1.0 - distance / (max_velocity * duration))
+    if not ramp > 0.0:
+        raise ProfileError(
+            f"a cycloidal move of {distance!r} in {duration!r} s needs a peak speed above "
+            f"max_velocity {max_velocity!r}"
+        )
+    return ramp
+
+
+def cycloidal_least_peak_acceleration(
+    distance: float, duration: float, max_velocity: float = math.inf
+) -> float:
+    """Least peak |a| of a :class:`Cycloidal` move within ``max_velocity``, units/s^2.
+
+    ``2 |D| / ((1 - c) c T^2)`` with c = :func:`cycloidal_least_peak_ramp`; without a velocity
+    limit (or when it does not bind) c = 1/2 and this is 8 |D| / T^2 (t1 = t2 = 0.5).
+    """
+    distance = abs(_finite("distance", distance))
+    duration = _positive("duration", duration)
+    ramp = cycloidal_least_peak_ramp(distance, duration, max_velocity)
+    if ramp == 0.5:
+        return 8.0 * distance / duration**2
+    return 2.0 * distance / ((1.0 - ramp) * ramp * duration**2)
