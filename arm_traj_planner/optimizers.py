@@ -216,6 +216,7 @@ def rtppso_coefficients(
     alpha: float = 2.05,
     beta: float = 0.5,
     reading: Reading = "robust",
+    penalized_from: float = math.inf,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Per-particle adaptive inertia and learning factors of RTPPSO (paper Eq. 16, 18).
 
@@ -233,34 +234,44 @@ def rtppso_coefficients(
             ``[w_min, w_max]`` and ``c1, c2`` in ``[beta, alpha + beta]``;
             ``"literal"`` uses ``r`` as printed (it exceeds 1 for
             worse-than-average particles, making ``w`` and ``c2`` negative).
+        penalized_from: fitness values at or above it are penalties, not objective
+            values (the planner passes objectives.INFEASIBLE_OFFSET: a limit-breaking
+            candidate scores 1e9 + its excess); they are treated like ``+inf``.
 
     Gap closures (both readings):
-        * ``f_avg == f_min`` (all finite values equal, or a single finite one):
-          ``r = 0`` for every finite particle - the limit of ``f - f_min = 0``.
-        * ``f_min`` and ``f_avg`` are taken over finite values only; a particle
-          with ``+inf`` fitness gets ``r = 1`` (robust: the clipped worst value)
-          or the largest finite particle's ``r`` (literal: worst seen, as printed);
-          a ``-inf`` particle gets ``r = 0``. If no value is finite, ``r = 0``.
+        * ``f_avg == f_min`` (all unpenalised finite values equal, or a single one):
+          ``r = 0`` for every such particle - the limit of ``f - f_min = 0``.
+        * ``f_min`` and ``f_avg`` are taken over the unpenalised finite values only
+          (finite and below ``penalized_from``). A penalty in the mean would put
+          f_avg near 1e9 / n, give every feasible particle r of about 1e-9 and so
+          switch the adaptation off (w = w_max, c1 = beta, c2 = alpha + beta for the
+          whole swarm) in every iteration that mixes feasible and penalised
+          particles. A penalised or ``+inf`` particle gets ``r = 1`` (robust: the
+          clipped worst value) or the largest unpenalised particle's ``r`` (literal:
+          worst seen, as printed); a ``-inf`` particle gets ``r = 0``. If no value
+          is unpenalised and finite, ``r = 0``. On a swarm without penalties this
+          is exactly Eq. 16 and 18.
 
     Returns:
         ``(w, c1, c2)``, each shape ``(n,)``.
     """
     f = np.asarray(fitness, dtype=np.float64).reshape(-1)
     f = np.where(np.isnan(f), np.inf, f)
-    finite = np.isfinite(f)
+    worst = (f == np.inf) | (f >= penalized_from)
+    judged = np.isfinite(f) & ~worst
     r = np.zeros_like(f)
-    if np.any(finite):
-        f_finite = f[finite]
-        f_min = float(np.min(f_finite))
-        spread = float(np.mean(f_finite)) - f_min
+    if np.any(judged):
+        f_judged = f[judged]
+        f_min = float(np.min(f_judged))
+        spread = float(np.mean(f_judged)) - f_min
         if spread > 0.0:
-            r[finite] = (f_finite - f_min) / spread
-        worst_r = float(np.max(r[finite]))
+            r[judged] = (f_judged - f_min) / spread
+        worst_r = float(np.max(r[judged]))
         if reading == "robust":
             r = np.clip(r, 0.0, 1.0)
-            r[f == np.inf] = 1.0
+            r[worst] = 1.0
         else:
-            r[f == np.inf] = worst_r
+            r[worst] = worst_r
         r[f == -np.inf] = 0.0
     w = w_max - (w_max - w_min) * r
     c1 = alpha * r + beta
@@ -490,7 +501,8 @@ class RTPPSO(_SwarmBase):
     ``f`` in Eq. 16/18
         the fitness of the particle's *current* position from this iteration
         (the paper: "the fitness value of the current particle"); f_min and
-        f_avg are over the current swarm's finite values.
+        f_avg are over the current swarm's finite values below ``penalized_from``
+        (penalties are not objective values: see :func:`rtppso_coefficients`).
     ``f_avg == f_min`` (division by zero)
         both readings set ``r = 0`` (the limit of a zero numerator): every
         particle gets ``w = w_max, c1 = beta, c2 = alpha + beta``.
@@ -528,6 +540,12 @@ class RTPPSO(_SwarmBase):
         upper - x)``, clamped. Literal: ``U(-v_max, v_max)``.
     Non-finite fitness
         see :func:`rtppso_coefficients` (+inf = worst, NaN treated as +inf).
+    Penalised candidates
+        a constrained problem's penalty (values >= ``penalized_from``) is not an
+        objective value: it is left out of f_min and f_avg and the particle counts
+        as worst. :func:`planner.plan` sets ``penalized_from`` to the penalty offset
+        for ``rtppso``; ``rtppso_literal`` keeps Eq. 16 as printed, over every
+        finite value of the swarm.
 
     Args:
         bounds: search box, see :data:`Bounds`.
@@ -545,6 +563,8 @@ class RTPPSO(_SwarmBase):
         boundary: override of the wall policy (None keeps the reading's default).
         per_dimension_random: draw ``r1, r2, D`` per dimension (True) or per particle.
         x0: ``(d,)`` or ``(k, d)`` seeds replacing the first ``k`` random particles.
+        penalized_from: fitness at or above it is a penalty, left out of f_min and
+            f_avg (see :func:`rtppso_coefficients`); default: only ``inf``.
     """
 
     def __init__(
@@ -564,6 +584,7 @@ class RTPPSO(_SwarmBase):
         boundary: Boundary | None = None,
         per_dimension_random: bool = True,
         x0: ArrayLike | None = None,
+        penalized_from: float = math.inf,
     ) -> None:
         if reading not in ("robust", "literal"):
             raise OptimizerError(f"reading must be 'robust' or 'literal', got {reading!r}")
@@ -595,6 +616,9 @@ class RTPPSO(_SwarmBase):
         self.perturbation = float(perturbation)
         self.max_iterations = _check_positive_int("max_iterations", max_iterations)
         self.per_dimension_random = bool(per_dimension_random)
+        if math.isnan(penalized_from):
+            raise OptimizerError("penalized_from must be a number, got nan")
+        self.penalized_from = float(penalized_from)
         #: (w, c1, c2) of the last velocity update, each (n,); for inspection and tests.
         self.last_coefficients: tuple[FloatArray, FloatArray, FloatArray] | None = None
 
@@ -620,6 +644,7 @@ class RTPPSO(_SwarmBase):
             alpha=self.alpha,
             beta=self.beta,
             reading=self.reading,
+            penalized_from=self.penalized_from,
         )
         self.last_coefficients = (w, c1, c2)
         r1 = self._draw(n, d, self.per_dimension_random)

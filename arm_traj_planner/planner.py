@@ -30,6 +30,7 @@ from .cartesian import (
 from .families import ANALYTIC_OBJECTIVES, JointMoveFamily, axis_limits_from
 from .kinematics import GantryKinematics, JointLimits
 from .objectives import (
+    INFEASIBLE_OFFSET,
     Evaluator,
     Weights,
     combine_axis_terms,
@@ -547,6 +548,11 @@ def _optimize(
             "alpha": config.rtppso_alpha,
             "beta": config.rtppso_beta,
         }
+        if resolved.optimizer == "rtppso":
+            # Penalised candidates stay out of f_min / f_avg (Eq. 16, 18), or they switch the
+            # adaptive weights off whenever a swarm mixes feasible and infeasible ones. The
+            # literal reading keeps Eq. 16 as printed: every finite value of the swarm.
+            options["penalized_from"] = INFEASIBLE_OFFSET
     cancelled = False
 
     def on_iteration(info: IterationInfo) -> bool:
