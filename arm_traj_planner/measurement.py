@@ -20,10 +20,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from .identification import MIN_SAMPLES, IdentificationError, fit_damped_sinusoid
 from .objectives import Measurement
 
 FloatArray = NDArray[np.float64]
 STANDARD_GRAVITY = 9.81  # m/s^2, what the simulated arm uses
+RESIDUAL_FIT_MIN_R_SQUARED = 0.9  # below: the free decay is not a clean mode; take the samples
+FREE_DECAY_DELAY_S = 0.1  # s after a move's end: the 20 Hz servo has settled, the liquid is free
 
 
 def _butterworth_biquad(cutoff_hz: float, rate_hz: float) -> tuple[FloatArray, FloatArray]:
@@ -98,6 +101,50 @@ def rotate_to_world(orientation_xyzw: FloatArray, vectors: FloatArray) -> FloatA
     return vectors + w[:, None] * t + np.cross(q_vec, t)
 
 
+def horizontal_imu_acceleration(
+    orientation_xyzw: FloatArray, specific_force: FloatArray
+) -> FloatArray:
+    """The tool's horizontal (world x, y) acceleration (N, 2) in m/s^2 from the IMU's specific
+    force (N, 3, IMU frame, REP 145) and orientation (N, 4): rotated into the world; gravity is
+    vertical, so it drops out of these two components."""
+    world = rotate_to_world(np.asarray(orientation_xyzw), np.asarray(specific_force))
+    return world[:, :2]
+
+
+def residual_vibration(
+    times: FloatArray, displacement: FloatArray, end: float, free_after: float = FREE_DECAY_DELAY_S
+) -> float:
+    """The payload's residual vibration (m) after a move that ends at ``end`` (s): the
+    amplitude of its free oscillation, the largest norm over its axes at t >= end.
+
+    After the servo has settled (``free_after`` s past the end) the liquid rings freely, so a
+    damped sinusoid fitted to those samples (identification.fit_damped_sinusoid) is the
+    continuous oscillation, and its largest norm from ``end`` on is exact whatever the sample
+    rate. The largest sample instead reads low by up to 1 - cos(pi f / rate) at each peak:
+    at the trials' ~60 Hz the 4 Hz residual came out 3-6 % low (issue 9, bench/sim.py). Where
+    the fit does not hold (too few samples, no clean decay: R^2 < RESIDUAL_FIT_MIN_R_SQUARED,
+    or no damping) the largest sample after ``end`` is returned; 0.0 when there is none."""
+    times = np.asarray(times, dtype=float)
+    displacement = np.asarray(displacement, dtype=float)
+    after = times > end
+    if not np.any(after):
+        return 0.0
+    largest = float(np.max(np.linalg.norm(displacement[after], axis=1)))
+    free = times >= end + free_after
+    if largest == 0.0 or np.count_nonzero(free) < MIN_SAMPLES:
+        return largest
+    samples = displacement[free]
+    spread = np.ptp(samples, axis=0)
+    moving = spread > 1e-6 * float(np.max(spread))
+    try:
+        fit = fit_damped_sinusoid(times[free], samples[:, moving])
+    except IdentificationError:
+        return largest
+    if fit.r_squared < RESIDUAL_FIT_MIN_R_SQUARED or fit.damping_ratio <= 0.0:
+        return largest
+    return fit.largest_norm_after(end)
+
+
 @dataclass(frozen=True)
 class Recording:
     """What the sensors reported during one run, times in s from the trajectory's start.
@@ -129,7 +176,7 @@ def measure(
 
     planned_positions_at: the planned trajectory's ``at_time`` (for the tracking error);
     duration: the planned duration (s); the payload's residual vibration is its largest
-    displacement after ``duration``.
+    displacement after ``duration`` (:func:`residual_vibration`: from a fit of the free decay).
     """
     if recording.imu_times.size < 8 or recording.joint_times.size < 2:
         raise ValueError("too few sensor samples to measure the run")
@@ -151,11 +198,8 @@ def measure(
     planned = planned_positions_at(recording.joint_times)  # type: ignore[operator]
     planned_positions = planned[0] if isinstance(planned, tuple) else planned
     tracking = recording.joint_positions - planned_positions
-    after = recording.payload_times > duration
-    residual = (
-        float(np.max(np.linalg.norm(recording.payload_displacement[after], axis=1)))
-        if np.any(after)
-        else 0.0
+    residual = residual_vibration(
+        recording.payload_times, recording.payload_displacement, float(duration)
     )
     return Measurement(
         peak_acceleration=np.max(np.abs(axis_acceleration), axis=0),
