@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from . import config as cfg
-from .planner import PlanningError, PlanRequest, PlanResult, ResultCode, plan
+from .planner import REQUEST_CHOICES, PlanningError, PlanRequest, PlanResult, ResultCode, plan
 from .report import summary_table
 
 
@@ -63,9 +63,6 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True)
     plan_parser = commands.add_parser("plan", help="plan one move and print it")
     plan_parser.add_argument(
-        "--motion", default="", help="joint, line, arc or path (default: config)"
-    )
-    plan_parser.add_argument(
         "--start", nargs=4, type=float, required=True, metavar=("X", "Y", "Z", "Q")
     )
     plan_parser.add_argument(
@@ -95,9 +92,6 @@ def build_parser() -> argparse.ArgumentParser:
         help="path: the motion of each segment",
     )
     plan_parser.add_argument("--max-duration", type=float, default=0.0, help="s; 0 = config")
-    plan_parser.add_argument("--profile", default="", help="scurve, trapezoid or cycloidal")
-    plan_parser.add_argument("--optimizer", default="", help="rtppso, pso, ga, analytic, none")
-    plan_parser.add_argument("--objective", default="", help="objective name (default: config)")
     plan_parser.add_argument(
         "--vibration-frequency",
         type=float,
@@ -122,7 +116,25 @@ def build_parser() -> argparse.ArgumentParser:
         "--config", default=None, help="planner YAML (default: config/planner.yaml)"
     )
     plan_parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_choice_arguments(plan_parser)
     return parser
+
+
+def choice_help(name: str) -> str:
+    """Help of the flag of request field ``name``: its choices from config.py, the one list."""
+    spec = cfg.PARAMETER_BY_NAME[name]
+    assert spec.choices is not None
+    return f"{', '.join(spec.choices)} (default: config, shipped '{spec.default}')"
+
+
+def add_choice_arguments(parser: argparse.ArgumentParser) -> None:
+    """A ``--<field>`` flag for every request field that takes a parameter's choices
+    (planner.REQUEST_CHOICES), unless the parser already has one; '' = the config's value."""
+    for name in REQUEST_CHOICES:
+        flag = "--" + name.replace("_", "-")
+        if flag in parser._option_string_actions:  # a flag with help of its own already
+            continue
+        parser.add_argument(flag, default="", help=choice_help(name))
 
 
 def _fail(code: ResultCode, message: str, as_json: bool) -> int:
@@ -141,16 +153,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (OSError, cfg.ConfigError) as error:
         return _fail(ResultCode.INVALID_REQUEST, f"configuration: {error}", arguments.json)
     request = PlanRequest(
-        motion=arguments.motion,
+        **{name: getattr(arguments, name) for name in REQUEST_CHOICES},
         start=arguments.start,
         goal=arguments.goal,
         via=arguments.via,
         waypoints=arguments.waypoints,
         segment_motions=arguments.segments,
         max_duration=arguments.max_duration,
-        profile=arguments.profile,
-        optimizer=arguments.optimizer,
-        objective=arguments.objective,
         seed=arguments.seed,
         vibration_frequency=arguments.vibration_frequency,
         vibration_damping=arguments.vibration_damping,

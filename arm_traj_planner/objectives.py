@@ -14,10 +14,16 @@ A candidate is judged in two steps:
 
 Objectives (selected by name in YAML or per request):
 
-- ``peak_accel``: the paper's Eq. 27 as written: the largest peak |a| over the axes, each in
-  its own unit (m/s^2 or rad/s^2; Q's rad/s^2 tends to dominate).
+- ``peak_accel``: the paper's Eq. 27 in its min-max reading: Eq. 27 is printed as
+  f = min{|A_X,max|, |A_Y,max|, |A_Z,max|, |A_Q,max|}, a min over the axes, which an optimiser
+  could satisfy by keeping one axis smooth; the sensible reading, minimised here, is the
+  largest peak |a| over the axes (plus the tie-break below), each in its own unit (m/s^2 or
+  rad/s^2; Q's rad/s^2 tends to dominate).
 - ``peak_accel_normalized`` (default): the largest peak |a_i| / a_max_i.
-- ``peak_jerk``: impact (Table 1): the largest peak |j_i| / j_max_i.
+- ``peak_jerk``: the "impact" of Table 1, here the largest peak jerk over its limit,
+  max_i peak |j_i| / j_max_i (dimensionless). The paper's Table 1 reports instead an average
+  impact over the joints in deg/s^3 (2.23e6 before, 4.58e5 after RTPPSO), so its figures are
+  not comparable with this objective's values.
 - ``duration``: the move's duration in s (Table 2).
 - ``residual_vibration``: peak payload displacement after the move (m); ``fitness: sim`` only.
 - ``weighted``: w_a * normalised peak |a| + w_j * normalised peak |j| + w_t * T / max_duration.

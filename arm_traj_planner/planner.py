@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from enum import IntEnum
 from typing import Any
 
@@ -122,6 +122,17 @@ class PlanRequest:
     vibration_band: float = 0.0
     start_is_joints: bool = False
 
+
+# The request fields that take one of a list of names: those with a parameter of the same name
+# whose spec lists choices (config.py is the one source of the lists; '' = the parameter's
+# value). The CLI's flags and help come from it; test_contracts.py checks the srv comments and
+# the README against it.
+REQUEST_CHOICES: dict[str, tuple[str, ...]] = {
+    request_field.name: spec.choices
+    for request_field in fields(PlanRequest)
+    if (spec := cfg.PARAMETER_BY_NAME.get(request_field.name)) is not None
+    and spec.choices is not None
+}
 
 MAX_SEGMENTS = 64
 
@@ -603,6 +614,7 @@ def _optimize(
 
 
 __all__ = [
+    "REQUEST_CHOICES",
     "Cancelled",
     "Infeasible",
     "InvalidRequest",

@@ -34,6 +34,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from arm_traj_planner.planner import ResultCode
+
 #: Tool-free joint positions well inside the limits (m, m, m, rad): every move between two of
 #: them fits the default 3 s budget with the default limits.
 LOW = np.array([0.02, 0.02, 0.02, -3.0])
@@ -127,7 +129,7 @@ def _client_worker(
             continue
         latency = time.perf_counter() - sent
         problem = None
-        if response.error_code != 0:
+        if response.error_code != ResultCode.SUCCESS:
             problem = f"error_code {response.error_code}: {response.message}"
         else:
             ends = _ends(response)

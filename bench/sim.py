@@ -40,7 +40,7 @@ from trajectory_msgs.msg import JointTrajectory
 from arm_traj_planner import config as cfg
 from arm_traj_planner import ros_conversions as conv
 from arm_traj_planner.bringup import Bringup, launch, node_commands
-from arm_traj_planner.planner import PlanRequest, plan
+from arm_traj_planner.planner import PlanRequest, ResultCode, plan
 from arm_traj_planner.sim_evaluator import DrainedSubscriptions, SimEvaluator
 from arm_traj_planner.trajectory import sample
 from sim_bridge.gantry_sim import GantrySim, SimConfig
@@ -127,13 +127,13 @@ def evaluations_per_second(node: Any, sims: int) -> tuple[float, float, int]:
         client = node.create_client(PlanTrajectory, "plan_trajectory")
         client.wait_for_service(timeout_sec=60.0)
         deadline = time.monotonic() + 60.0
-        while call(client, fitness="sim", optimizer="none").error_code != 0:
+        while call(client, fitness="sim", optimizer="none").error_code != ResultCode.SUCCESS:
             assert time.monotonic() < deadline, "the sims did not come up"
             time.sleep(0.5)
         began = time.perf_counter()
         response = call(client, fitness="sim", seed=1)
         elapsed = time.perf_counter() - began
-        assert response.error_code == 0, response.message
+        assert response.error_code == ResultCode.SUCCESS, response.message
         node.destroy_client(client)
         evaluations = response.evaluations + 1  # + the baseline
         return evaluations / elapsed, elapsed, evaluations

@@ -54,6 +54,7 @@ from common import (
 
 from arm_traj_planner.config import PlannerConfig
 from arm_traj_planner.optimizers import minimize
+from arm_traj_planner.planner import ResultCode
 
 TARGET_SERVICE_P50 = 0.020  # s
 TARGET_LARGE_CORE = 0.050  # s
@@ -198,7 +199,7 @@ def service_round_trip(calls: int, ruckig_time: float | None) -> None:
                     began = time.perf_counter()
                     response = client.plan(seed=seed + 10, **fields)
                     round_trips.append(time.perf_counter() - began)
-                    if response.error_code != 0:
+                    if response.error_code != ResultCode.SUCCESS:
                         print(f"service call failed: {response.error_code} {response.message}")
                         return
                     server_times.append(response.planning_time)

@@ -8,18 +8,49 @@ import json
 import pytest
 
 from arm_traj_planner.cli import main
+from arm_traj_planner.planner import ResultCode
 
 START = ["--start", "0.1", "0.1", "0.05", "0"]
 GOAL = ["--goal", "0.4", "0.3", "0.15", "1.5708"]
 
 CASES = [
-    ("NaN in goal", [*START, "--goal", "0.4", "nan", "0.1", "0"], 1, "goal[1]"),
-    ("inf in start", ["--start", "0.1", "0.1", "inf", "0", *GOAL], 1, "start[2]"),
-    ("NaN in via", [*START, *GOAL, "--motion", "arc", "--via", "0.2", "nan", "0.1"], 1, "via[1]"),
-    ("empty goal", [*START], 1, "goal is empty"),
-    ("goal outside limits", [*START, "--goal", "0.4", "0.3", "0.5", "0"], 2, "joint_z"),
-    ("start outside limits", ["--start", "0.7", "0.1", "0.05", "0", *GOAL], 2, "joint_x"),
-    ("via of wrong length", [*START, *GOAL, "--motion", "arc", "--via", "0.2", "0.2"], 1, "via"),
+    (
+        "NaN in goal",
+        [*START, "--goal", "0.4", "nan", "0.1", "0"],
+        ResultCode.INVALID_REQUEST,
+        "goal[1]",
+    ),
+    (
+        "inf in start",
+        ["--start", "0.1", "0.1", "inf", "0", *GOAL],
+        ResultCode.INVALID_REQUEST,
+        "start[2]",
+    ),
+    (
+        "NaN in via",
+        [*START, *GOAL, "--motion", "arc", "--via", "0.2", "nan", "0.1"],
+        ResultCode.INVALID_REQUEST,
+        "via[1]",
+    ),
+    ("empty goal", [*START], ResultCode.INVALID_REQUEST, "goal is empty"),
+    (
+        "goal outside limits",
+        [*START, "--goal", "0.4", "0.3", "0.5", "0"],
+        ResultCode.OUT_OF_LIMITS,
+        "joint_z",
+    ),
+    (
+        "start outside limits",
+        ["--start", "0.7", "0.1", "0.05", "0", *GOAL],
+        ResultCode.OUT_OF_LIMITS,
+        "joint_x",
+    ),
+    (
+        "via of wrong length",
+        [*START, *GOAL, "--motion", "arc", "--via", "0.2", "0.2"],
+        ResultCode.INVALID_REQUEST,
+        "via",
+    ),
     (
         "collinear arc",
         [
@@ -45,28 +76,93 @@ CASES = [
         1,
         "coincides",
     ),
-    ("via missing for arc", [*START, *GOAL, "--motion", "arc"], 1, "needs via"),
+    (
+        "via missing for arc",
+        [*START, *GOAL, "--motion", "arc"],
+        ResultCode.INVALID_REQUEST,
+        "needs via",
+    ),
     (
         "via given for line",
         [*START, *GOAL, "--motion", "line", "--via", "0.2", "0.2", "0.1"],
         1,
         "via",
     ),
-    ("negative max_duration", [*START, *GOAL, "--max-duration", "-1"], 1, "max_duration"),
-    ("too short", [*START, *GOAL, "--max-duration", "0.2"], 3, "shortest feasible duration"),
-    ("absurdly long", [*START, *GOAL, "--max-duration", "1e9"], 1, "max_duration"),
-    ("unknown motion", [*START, *GOAL, "--motion", "spline"], 1, "motion"),
-    ("unknown profile", [*START, *GOAL, "--profile", "bezier"], 1, "profile"),
-    ("unknown optimizer", [*START, *GOAL, "--optimizer", "simplex"], 1, "optimizer"),
-    ("unknown objective", [*START, *GOAL, "--objective", "beauty"], 1, "objective"),
-    ("seed too large", [*START, *GOAL, "--seed", str(2**32)], 1, "seed"),
-    ("negative seed", [*START, *GOAL, "--seed", "-1"], 1, "seed"),
-    ("negative frequency", [*START, *GOAL, "--vibration-frequency", "-4"], 1, "vibration_freq"),
-    ("frequency too high", [*START, *GOAL, "--vibration-frequency", "1e4"], 1, "vibration_freq"),
-    ("band too wide", [*START, *GOAL, "--vibration-band", "0.95"], 1, "vibration_band"),
-    ("damping over 0.9", [*START, *GOAL, "--vibration-damping", "2"], 1, "vibration_damping"),
-    ("NaN band", [*START, *GOAL, "--vibration-band", "nan"], 1, "vibration_band"),
-    ("path without waypoints", [*START, "--motion", "path", "--segments", "line"], 1, "waypoints"),
+    (
+        "negative max_duration",
+        [*START, *GOAL, "--max-duration", "-1"],
+        ResultCode.INVALID_REQUEST,
+        "max_duration",
+    ),
+    (
+        "too short",
+        [*START, *GOAL, "--max-duration", "0.2"],
+        ResultCode.INFEASIBLE,
+        "shortest feasible duration",
+    ),
+    (
+        "absurdly long",
+        [*START, *GOAL, "--max-duration", "1e9"],
+        ResultCode.INVALID_REQUEST,
+        "max_duration",
+    ),
+    ("unknown motion", [*START, *GOAL, "--motion", "spline"], ResultCode.INVALID_REQUEST, "motion"),
+    (
+        "unknown profile",
+        [*START, *GOAL, "--profile", "bezier"],
+        ResultCode.INVALID_REQUEST,
+        "profile",
+    ),
+    (
+        "unknown optimizer",
+        [*START, *GOAL, "--optimizer", "simplex"],
+        ResultCode.INVALID_REQUEST,
+        "optimizer",
+    ),
+    (
+        "unknown objective",
+        [*START, *GOAL, "--objective", "beauty"],
+        ResultCode.INVALID_REQUEST,
+        "objective",
+    ),
+    ("seed too large", [*START, *GOAL, "--seed", str(2**32)], ResultCode.INVALID_REQUEST, "seed"),
+    ("negative seed", [*START, *GOAL, "--seed", "-1"], ResultCode.INVALID_REQUEST, "seed"),
+    (
+        "negative frequency",
+        [*START, *GOAL, "--vibration-frequency", "-4"],
+        ResultCode.INVALID_REQUEST,
+        "vibration_freq",
+    ),
+    (
+        "frequency too high",
+        [*START, *GOAL, "--vibration-frequency", "1e4"],
+        ResultCode.INVALID_REQUEST,
+        "vibration_freq",
+    ),
+    (
+        "band too wide",
+        [*START, *GOAL, "--vibration-band", "0.95"],
+        ResultCode.INVALID_REQUEST,
+        "vibration_band",
+    ),
+    (
+        "damping over 0.9",
+        [*START, *GOAL, "--vibration-damping", "2"],
+        ResultCode.INVALID_REQUEST,
+        "vibration_damping",
+    ),
+    (
+        "NaN band",
+        [*START, *GOAL, "--vibration-band", "nan"],
+        ResultCode.INVALID_REQUEST,
+        "vibration_band",
+    ),
+    (
+        "path without waypoints",
+        [*START, "--motion", "path", "--segments", "line"],
+        ResultCode.INVALID_REQUEST,
+        "waypoints",
+    ),
 ]
 
 
@@ -86,4 +182,9 @@ def test_cli_plans_a_zero_length_move_and_extreme_seeds(capsys):
             == 0
         )
         output = json.loads(capsys.readouterr().out)
-        assert output["error_code"] == 0 and output["positions"][-1] == [0.1, 0.1, 0.05, 0.0]
+        assert output["error_code"] == ResultCode.SUCCESS and output["positions"][-1] == [
+            0.1,
+            0.1,
+            0.05,
+            0.0,
+        ]

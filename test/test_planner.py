@@ -211,7 +211,7 @@ def test_cli_prints_one_json_object_with_the_sampled_trajectory():
     )
     assert completed.returncode == 0, completed.stderr
     output = json.loads(completed.stdout)
-    assert output["error_code"] == 0
+    assert output["error_code"] == ResultCode.SUCCESS
     assert output["joint_names"] == ["joint_x", "joint_y", "joint_z", "joint_q"]
     assert len(output["time"]) == len(output["positions"]) == 301
     assert len(output["positions"][0]) == 4 and len(output["accelerations"][-1]) == 4

@@ -12,6 +12,8 @@ import time
 import numpy as np
 import pytest
 
+from arm_traj_planner.planner import ResultCode
+
 pytestmark = pytest.mark.ros
 
 START = [0.1, 0.1, 0.05, 0.0]
@@ -25,7 +27,7 @@ def seconds(duration) -> float:
 def test_plan_returns_a_jtc_ready_trajectory(ros_system):
     _, client, _ = ros_system
     response = client.plan(start=START, goal=GOAL, seed=2)
-    assert response.error_code == 0, response.message
+    assert response.error_code == ResultCode.SUCCESS, response.message
     trajectory = response.trajectory
     assert list(trajectory.joint_names) == ["joint_x", "joint_y", "joint_z", "joint_q"]
     assert trajectory.header.stamp.sec == 0 and trajectory.header.stamp.nanosec == 0
@@ -49,7 +51,7 @@ def test_execute_moves_the_simulated_arm_to_the_goal(ros_system):
     assert client.reset(START).success
     assert client.wait_for_positions(START, 1e-3, timeout=5.0) is not None
     response = client.plan(start=START, goal=GOAL, optimizer="analytic", execute=True)
-    assert response.error_code == 0, response.message
+    assert response.error_code == ResultCode.SUCCESS, response.message
     time.sleep(0.5 * response.duration)
     halfway = client.positions
     assert halfway is not None and abs(halfway[0] - START[0]) > 0.05  # it is moving
@@ -64,7 +66,7 @@ def test_empty_start_uses_the_arms_joint_states(ros_system):
     # The planner has its own subscription: give it the same states before asking.
     time.sleep(0.3)
     response = client.plan(start=[], goal=GOAL, optimizer="none")
-    assert response.error_code == 0, response.message
+    assert response.error_code == ResultCode.SUCCESS, response.message
     first = response.trajectory.points[0].positions
     assert list(first) == pytest.approx([0.2, 0.2, 0.1, 0.5], abs=2e-3)
 
@@ -72,11 +74,11 @@ def test_empty_start_uses_the_arms_joint_states(ros_system):
 @pytest.mark.parametrize(
     ("fields", "code", "words"),
     [
-        ({"goal": [0.4, math.nan, 0.1, 0.0]}, 1, "goal[1]"),
-        ({"goal": [0.4, 0.3]}, 1, "goal needs 4"),
-        ({"goal": [0.4, 0.3, 0.9, 0.0]}, 2, "joint_z"),
-        ({"optimizer": "simplex"}, 1, "optimizer"),
-        ({"max_duration": 0.2}, 3, "shortest feasible duration"),
+        ({"goal": [0.4, math.nan, 0.1, 0.0]}, ResultCode.INVALID_REQUEST, "goal[1]"),
+        ({"goal": [0.4, 0.3]}, ResultCode.INVALID_REQUEST, "goal needs 4"),
+        ({"goal": [0.4, 0.3, 0.9, 0.0]}, ResultCode.OUT_OF_LIMITS, "joint_z"),
+        ({"optimizer": "simplex"}, ResultCode.INVALID_REQUEST, "optimizer"),
+        ({"max_duration": 0.2}, ResultCode.INFEASIBLE, "shortest feasible duration"),
     ],
 )
 def test_bad_requests_get_their_code_and_the_node_keeps_serving(ros_system, fields, code, words):
@@ -87,13 +89,13 @@ def test_bad_requests_get_their_code_and_the_node_keeps_serving(ros_system, fiel
     assert words in response.message
     assert len(response.trajectory.points) == 0
     again = client.plan(start=START, goal=GOAL, optimizer="none")
-    assert again.error_code == 0
+    assert again.error_code == ResultCode.SUCCESS
 
 
 def test_infeasible_message_gives_the_shortest_duration(ros_system):
     _, client, _ = ros_system
     response = client.plan(start=START, goal=GOAL, max_duration=0.5)
-    assert response.error_code == 3
+    assert response.error_code == ResultCode.INFEASIBLE
     assert "0.95 s" in response.message
 
 

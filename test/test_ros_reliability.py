@@ -18,12 +18,18 @@ from pathlib import Path
 
 import pytest
 
+from arm_traj_planner.planner import ResultCode
+
 pytestmark = pytest.mark.ros
 
 ROOT = Path(__file__).resolve().parent.parent
 START = [0.1, 0.1, 0.05, 0.0]
 GOAL = [0.4, 0.3, 0.15, 1.5708]
-INVALID, OUT_OF_LIMITS, INFEASIBLE = 1, 2, 3
+INVALID, OUT_OF_LIMITS, INFEASIBLE = (
+    ResultCode.INVALID_REQUEST,
+    ResultCode.OUT_OF_LIMITS,
+    ResultCode.INFEASIBLE,
+)
 
 # (case, request fields, expected code, words the message must contain)
 BAD_INPUT_MATRIX = [
@@ -105,17 +111,17 @@ def test_bad_input_matrix(ros_system, trajectory_counter, case, fields, code, wo
     assert len(response.trajectory.points) == 0
     time.sleep(0.1)
     assert trajectory_counter["count"] == before, "a refused request published a trajectory"
-    assert client.plan(start=START, goal=GOAL, optimizer="none").error_code == 0
+    assert client.plan(start=START, goal=GOAL, optimizer="none").error_code == ResultCode.SUCCESS
 
 
 def test_zero_length_move_and_default_duration_and_extreme_seeds(ros_system):
     _, client, _ = ros_system
     still = client.plan(start=START, goal=START, max_duration=0.0, seed=2**32 - 1)
-    assert still.error_code == 0, still.message
+    assert still.error_code == ResultCode.SUCCESS, still.message
     assert still.duration == pytest.approx(3.0)  # max_duration 0 = the parameter (3 s)
     assert all(math.isfinite(v) for p in still.trajectory.points for v in p.positions)
     for seed in (0, 1, 2**32 - 1):
-        assert client.plan(start=START, goal=GOAL, seed=seed).error_code == 0
+        assert client.plan(start=START, goal=GOAL, seed=seed).error_code == ResultCode.SUCCESS
 
 
 def run_planner_with(*parameters: str) -> subprocess.CompletedProcess[str]:
@@ -223,7 +229,7 @@ def test_arm_finishes_its_move_when_the_planner_dies_and_a_new_planner_serves(ro
     assert client.reset(START).success
     assert client.wait_for_positions(START, 1e-3, timeout=5.0) is not None
     response = client.plan(start=START, goal=GOAL, optimizer="analytic", execute=True)
-    assert response.error_code == 0
+    assert response.error_code == ResultCode.SUCCESS
     planner = dict(bringup.processes)["planner"]
     time.sleep(0.8)
     planner.kill()  # SIGKILL mid-move: no goodbye
@@ -242,13 +248,15 @@ def test_arm_finishes_its_move_when_the_planner_dies_and_a_new_planner_serves(ro
     # It also needs its first /joint_states before it can plan from the arm's state.
     deadline = time.monotonic() + 30.0
     response = None
-    while (response is None or response.error_code != 0) and time.monotonic() < deadline:
+    while (
+        response is None or response.error_code != ResultCode.SUCCESS
+    ) and time.monotonic() < deadline:
         try:
             response = client.plan(timeout=3.0, start=[], goal=START)
         except TimeoutError:
             continue
-        if response.error_code != 0:
+        if response.error_code != ResultCode.SUCCESS:
             assert "no joint state" in response.message, response.message
             time.sleep(0.2)
-    assert response is not None and response.error_code == 0
+    assert response is not None and response.error_code == ResultCode.SUCCESS
     assert list(response.trajectory.points[0].positions) == pytest.approx(GOAL, abs=1e-3)

@@ -15,6 +15,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from arm_traj_planner.planner import ResultCode
+
 pytestmark = pytest.mark.ros
 
 PLANNER_OVERRIDES = [
@@ -91,11 +93,11 @@ def default_trajectory():
 def test_sim_plan_completes_and_its_fitness_is_measured(ros_system):
     _, client, _ = ros_system
     sim = client.plan(start=START, goal=GOAL, fitness="sim", seed=3)
-    assert sim.error_code == 0, sim.message
+    assert sim.error_code == ResultCode.SUCCESS, sim.message
     assert sim.evaluations > 0 and len(sim.fitness_history) == 3
     model = client.plan(start=START, goal=GOAL, fitness="model", optimizer="none")
     baseline_sim = client.plan(start=START, goal=GOAL, fitness="sim", optimizer="none")
-    assert baseline_sim.error_code == 0, baseline_sim.message
+    assert baseline_sim.error_code == ResultCode.SUCCESS, baseline_sim.message
     # Same baseline trajectory, but its fitness comes from the arm's sensors, not the model.
     assert baseline_sim.fitness != pytest.approx(model.fitness, rel=1e-6)
     assert baseline_sim.fitness == pytest.approx(model.fitness, rel=0.3)
@@ -176,7 +178,7 @@ def test_imu_reads_plus_g_at_rest(ros_system):
 def test_execute_after_a_sim_plan_ends_at_the_goal(ros_system):
     _, client, _ = ros_system
     response = client.plan(start=START, goal=GOAL, fitness="sim", seed=4, execute=True)
-    assert response.error_code == 0, response.message
+    assert response.error_code == ResultCode.SUCCESS, response.message
     reached = client.wait_for_positions(GOAL, 1e-3, timeout=response.duration + 5.0)
     assert reached is not None, f"arm at {client.positions}"
 
@@ -192,16 +194,18 @@ def test_killed_sim_gives_simulator_unavailable_and_the_planner_recovers(ros_sys
     response = client.plan(start=START, goal=GOAL, fitness="sim", seed=5, timeout=30.0)
     elapsed = time.monotonic() - began
     killer.join()
-    assert response.error_code == 4, response.message  # SIMULATOR_UNAVAILABLE
+    assert response.error_code == ResultCode.SIMULATOR_UNAVAILABLE, response.message
     # Within the timeout: one reset (sim_timeout) or one trial (timeout + move + settle).
     assert elapsed < SIM_TIMEOUT_S + 3.0 + 1.0 + 2.0
-    assert client.plan(start=START, goal=GOAL, optimizer="none").error_code == 0  # still serving
+    assert (
+        client.plan(start=START, goal=GOAL, optimizer="none").error_code == ResultCode.SUCCESS
+    )  # still serving
     _, command = node_commands(sims=1, sim_overrides=SIM_OVERRIDES)[1]
     bringup.start("sim_0_again", command, log_dir=log_dir)
     deadline = time.monotonic() + 60.0
     while True:
         again = client.plan(start=START, goal=GOAL, fitness="sim", optimizer="none")
-        if again.error_code == 0 or time.monotonic() > deadline:
+        if again.error_code == ResultCode.SUCCESS or time.monotonic() > deadline:
             break
         time.sleep(0.5)
-    assert again.error_code == 0, again.message
+    assert again.error_code == ResultCode.SUCCESS, again.message

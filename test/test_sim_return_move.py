@@ -8,6 +8,8 @@ import time
 
 import pytest
 
+from arm_traj_planner.planner import ResultCode
+
 pytestmark = pytest.mark.ros
 
 PLANNER_OVERRIDES = [
@@ -32,7 +34,7 @@ def test_sim_fitness_with_return_moves_measures_each_candidate_from_the_start(ro
         start=START, goal=GOAL, fitness="sim", max_duration=1.2, seed=3, timeout=120.0
     )
     elapsed = time.monotonic() - began
-    assert response.error_code == 0, response.message
+    assert response.error_code == ResultCode.SUCCESS, response.message
     # baseline + 2 candidates, each at least its own 1.2 s plus settling, in real time
     assert elapsed > 3 * 1.2
     model = client.plan(start=START, goal=GOAL, fitness="model", optimizer="none", max_duration=1.2)
