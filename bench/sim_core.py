@@ -3,7 +3,9 @@
 For each physics rate (240 Hz, 1 kHz) it times a 3 s quintic move on all four axes with the
 sloshing payload, stepping exactly as the ROS node will: ``set_reference`` + ``step`` (servo,
 payload, stepSimulation, full state readout incl. IMU) every physics step. For scale it also
-times bare ``pybullet.stepSimulation`` of the same body and ``step()`` without the payload.
+times bare ``pybullet.stepSimulation`` of the same body, ``step()`` without the payload, and
+the move as one reference table through ``GantrySim.run`` (how the sim node runs a trial,
+recording at the trial sensor rates).
 
 Real-time factor (RTF) = simulated seconds / wall-clock seconds; best of ``--repeats`` runs
 (the minimum is the least disturbed by other processes on the machine).
@@ -89,6 +91,20 @@ def bench_rate(rate_hz: float, repeats: int) -> dict[str, float]:
                 )
     results["final_error_at_move_end"] = final_error
 
+    # The same move as one table through GantrySim.run, recording at the trial rates of the sim
+    # node (joint states 50 Hz, IMU 120 Hz, payload 60 Hz): how a trial is run.
+    table = [[list(reference[i]) for reference in references] for i in range(3)]
+    every = tuple(max(1, round(rate_hz / r)) for r in (50.0, 120.0, 60.0))
+    with GantrySim(SimConfig(physics_rate_hz=rate_hz)) as sim:
+
+        def run_table(sim: GantrySim = sim) -> None:
+            sim.reset(START)
+            sim.run(table[0], table[1], table[2], every)  # type: ignore[arg-type]
+
+        wall = best_wall_time(run_table, repeats)
+        results["rtf_run_table_with_payload"] = MOVE_S / wall
+        results["us_per_step_run_table_with_payload"] = wall / len(references) * 1e6
+
     with GantrySim(SimConfig(physics_rate_hz=rate_hz)) as sim:
         client, steps = sim.physics_client_id, len(references)
 
@@ -115,7 +131,12 @@ def main() -> None:
     print(header)
     print("-" * len(header))
     for results in all_results:
-        for case in ("full_with_payload", "full_no_payload", "bare_stepSimulation"):
+        for case in (
+            "full_with_payload",
+            "run_table_with_payload",
+            "full_no_payload",
+            "bare_stepSimulation",
+        ):
             print(
                 f"{results['rate_hz']:>5.0f}Hz {case:<24} {results['rtf_' + case]:>7.1f}x "
                 f"{results['us_per_step_' + case]:>8.1f}"

@@ -24,9 +24,10 @@ from __future__ import annotations
 import math
 import os
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from types import TracebackType
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -225,9 +226,24 @@ class SimConfig:
         return 1.0 / self.physics_rate_hz
 
 
-@dataclass(frozen=True)
+Vec3 = tuple[float, float, float]
+#: One step's raw values, as SimState keeps them: (time, positions, velocities, efforts,
+#: reference positions, tool position, tool orientation xyzw, tool velocity, tool angular
+#: velocity, tool acceleration, payload displacement, payload velocity), all tuples but time.
+_RawState = tuple[Any, ...]
+
+
+def _specific_force(tool_acceleration: Sequence[float], gravity: float) -> Vec3:
+    """Accelerometers measure specific force a - g_vec (REP 145): +g up when at rest."""
+    return (tool_acceleration[0], tool_acceleration[1], tool_acceleration[2] + gravity)
+
+
 class SimState:
     """Snapshot of the arm after a physics step (fresh arrays; mutating them is harmless).
+
+    Built from the step's raw values without copying them; every attribute below is computed
+    when it is read and returns a fresh array, so a state costs the physics loop almost nothing
+    whether or not anyone looks at it. Read-only.
 
     Attributes:
         time: simulated time since the last ``reset``, s.
@@ -250,20 +266,80 @@ class SimState:
         payload_acceleration: payload acceleration relative to the tool (2,), m/s^2, world x/y.
     """
 
-    time: float
-    positions: FloatArray
-    velocities: FloatArray
-    efforts: FloatArray
-    reference_positions: FloatArray
-    tool_position_world: FloatArray
-    tool_linear_velocity_world: FloatArray
-    tool_linear_acceleration_world: FloatArray
-    imu_linear_acceleration: FloatArray
-    imu_angular_velocity: FloatArray
-    imu_orientation_xyzw: FloatArray
-    payload_displacement: FloatArray
-    payload_velocity: FloatArray
-    payload_acceleration: FloatArray
+    __slots__ = ("_constants", "_raw")
+
+    def __init__(self, raw: _RawState, constants: tuple[float, float, float]) -> None:
+        """``raw``: the step's values (see ``GantrySim._raw_state``); ``constants``: (gravity
+        m/s^2, payload stiffness per kg 1/s^2, payload damping per kg 1/s)."""
+        self._raw = raw
+        self._constants = constants
+
+    @property
+    def time(self) -> float:
+        return self._raw[0]
+
+    @property
+    def positions(self) -> FloatArray:
+        return np.array(self._raw[1])
+
+    @property
+    def velocities(self) -> FloatArray:
+        return np.array(self._raw[2])
+
+    @property
+    def efforts(self) -> FloatArray:
+        return np.array(self._raw[3])
+
+    @property
+    def reference_positions(self) -> FloatArray:
+        return np.array(self._raw[4])
+
+    @property
+    def tool_position_world(self) -> FloatArray:
+        return np.array(self._raw[5])
+
+    @property
+    def imu_orientation_xyzw(self) -> FloatArray:
+        return np.array(self._raw[6])
+
+    @property
+    def tool_linear_velocity_world(self) -> FloatArray:
+        return np.array(self._raw[7])
+
+    @property
+    def imu_angular_velocity(self) -> FloatArray:
+        return np.array(_rotate_into_frame(self._raw[6], self._raw[8]))
+
+    @property
+    def tool_linear_acceleration_world(self) -> FloatArray:
+        return np.array(self._raw[9])
+
+    @property
+    def imu_linear_acceleration(self) -> FloatArray:
+        specific_force = _specific_force(self._raw[9], self._constants[0])
+        return np.array(_rotate_into_frame(self._raw[6], specific_force))
+
+    @property
+    def payload_displacement(self) -> FloatArray:
+        return np.array(self._raw[10])
+
+    @property
+    def payload_velocity(self) -> FloatArray:
+        return np.array(self._raw[11])
+
+    @property
+    def payload_acceleration(self) -> FloatArray:
+        _, stiffness, damping = self._constants
+        displacement, velocity, base = self._raw[10], self._raw[11], self._raw[9]
+        return np.array(
+            [
+                -stiffness * displacement[axis] - damping * velocity[axis] - base[axis]
+                for axis in (0, 1)
+            ]
+        )
+
+    def __repr__(self) -> str:
+        return f"SimState(time={self.time!r}, positions={self.positions!r})"
 
 
 # --------------------------------------------------------------------------------------------
@@ -522,9 +598,6 @@ def payload_discretization(
 # --------------------------------------------------------------------------------------------
 
 
-Vec3 = tuple[float, float, float]
-
-
 def _rotate_into_frame(quaternion_xyzw: Sequence[float], vector: Sequence[float]) -> Vec3:
     """Express a world-frame vector in the frame of orientation ``quaternion_xyzw``: ``R^T v``.
 
@@ -565,6 +638,102 @@ def _check_within_limits(positions: Sequence[float], name: str) -> None:
                 f"{name}[{joint}] ({JOINT_NAMES[joint]}) = {positions[joint]} is outside the "
                 f"joint limits [{lower}, {upper}]"
             )
+
+
+IntArray = npt.NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class TrialSamples:
+    """What :meth:`GantrySim.run` recorded. ``*_steps`` are 1-based step numbers from the run's
+    start: sample i of a stream was taken after step ``steps[i]``, at ``steps[i] * dt`` s.
+
+    Attributes:
+        joint_steps (N,); joint_positions, joint_velocities, joint_efforts (N, 4): as in
+            ``SimState`` (m, rad, m/s, rad/s, N, N·m).
+        imu_steps (M,); imu_orientation_xyzw (M, 4); imu_angular_velocity (M, 3) rad/s and
+            imu_linear_acceleration (M, 3) m/s^2 (specific force), both in the tool frame.
+        payload_steps (K,); payload_displacement (K, 2) m, world x/y.
+    """
+
+    joint_steps: IntArray
+    joint_positions: FloatArray
+    joint_velocities: FloatArray
+    joint_efforts: FloatArray
+    imu_steps: IntArray
+    imu_orientation_xyzw: FloatArray
+    imu_angular_velocity: FloatArray
+    imu_linear_acceleration: FloatArray
+    payload_steps: IntArray
+    payload_displacement: FloatArray
+
+
+def rotate_into_frame_rows(quaternions_xyzw: FloatArray, vectors: FloatArray) -> FloatArray:
+    """``_rotate_into_frame`` on (M, 4) quaternions and (M, 3) vectors, row by row.
+
+    The same operations in the same order as the scalar version, so every row is bit-identical
+    to it (elementwise IEEE arithmetic does not depend on vectorisation).
+    """
+    x, y, z, w = (quaternions_xyzw[:, i] for i in range(4))
+    vx, vy, vz = (vectors[:, i] for i in range(3))
+    tx = 2.0 * (-y * vz + z * vy)
+    ty = 2.0 * (-z * vx + x * vz)
+    tz = 2.0 * (-x * vy + y * vx)
+    return np.stack(
+        [
+            vx + w * tx + (-y * tz + z * ty),
+            vy + w * ty + (-z * tx + x * tz),
+            vz + w * tz + (-x * ty + y * tx),
+        ],
+        axis=1,
+    )
+
+
+def _checked_table(values: npt.ArrayLike, name: str) -> FloatArray:
+    """(S, 4) finite float64 array of ``values``, S >= 1, or ValueError naming ``name``."""
+    try:
+        array = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name} must be an (S, {NUM_JOINTS}) table of numbers") from error
+    if array.ndim != 2 or array.shape[1] != NUM_JOINTS or array.shape[0] < 1:
+        raise ValueError(f"{name} must be an (S, {NUM_JOINTS}) table, S >= 1, got {array.shape}")
+    if not np.all(np.isfinite(array)):
+        row = int(np.flatnonzero(~np.all(np.isfinite(array), axis=1))[0])
+        raise ValueError(f"{name} must be finite, row {row} is {array[row].tolist()}")
+    return array
+
+
+def _samples(
+    joints: list[tuple[int, Any, Any, Any]],
+    imu: list[tuple[int, Any, Any, Any]],
+    payload: list[tuple[int, Any]],
+    gravity: float,
+) -> TrialSamples:
+    """The raw per-sample tuples of a run as arrays (the IMU rotated into the tool frame)."""
+
+    def column(rows: list[Any], index: int, width: int) -> FloatArray:
+        return np.array([row[index] for row in rows], dtype=np.float64).reshape(-1, width)
+
+    def steps(rows: list[Any]) -> IntArray:
+        return np.array([row[0] for row in rows], dtype=np.int64)
+
+    orientation = column(imu, 1, 4)
+    acceleration = column(imu, 3, 3)
+    specific_force = np.column_stack(
+        [acceleration[:, 0], acceleration[:, 1], acceleration[:, 2] + gravity]
+    )
+    return TrialSamples(
+        joint_steps=steps(joints),
+        joint_positions=column(joints, 1, NUM_JOINTS),
+        joint_velocities=column(joints, 2, NUM_JOINTS),
+        joint_efforts=column(joints, 3, NUM_JOINTS),
+        imu_steps=steps(imu),
+        imu_orientation_xyzw=orientation,
+        imu_angular_velocity=rotate_into_frame_rows(orientation, column(imu, 2, 3)),
+        imu_linear_acceleration=rotate_into_frame_rows(orientation, specific_force),
+        payload_steps=steps(payload),
+        payload_displacement=column(payload, 1, 2),
+    )
 
 
 _JOINT_INDICES = list(range(NUM_JOINTS))
@@ -626,12 +795,22 @@ class GantrySim:
         self._client_id = client_id
         self._body_id = -1
         self._tool_link_index = -1
+        self._rate = cfg.physics_rate_hz
+        self._position_low = tuple(low - _LIMIT_TOLERANCE for low in JOINT_LOWER_LIMITS)
+        self._position_high = tuple(high + _LIMIT_TOLERANCE for high in JOINT_UPPER_LIMITS)
+        self._state_constants = (
+            cfg.gravity,
+            self._payload_stiffness_per_kg,
+            self._payload_damping_per_kg,
+        )
         # Per-step state, all set by reset(); declared here for readers and type checkers.
-        self._state: SimState
+        self._cached_state: SimState | None = None
         self._q: tuple[float, ...]
         self._qd: tuple[float, ...]
         self._tool_position: Vec3
+        self._orientation: tuple[float, float, float, float]
         self._tool_velocity: Vec3
+        self._tool_angular_velocity: Vec3
         self.reset((JOINT_LOWER_LIMITS[0], JOINT_LOWER_LIMITS[1], JOINT_LOWER_LIMITS[2], 0.0))
 
     # ---------------------------------------------------------------- properties
@@ -644,7 +823,10 @@ class GantrySim:
     @property
     def state(self) -> SimState:
         """State after the last ``step()`` (or ``reset()``)."""
-        return self._state
+        state = self._cached_state
+        if state is None:
+            state = self._cached_state = SimState(self._raw_state(), self._state_constants)
+        return state
 
     @property
     def time_step_s(self) -> float:
@@ -734,9 +916,12 @@ class GantrySim:
     def reset(self, positions: JointValues) -> SimState:
         """Put the arm at rest at ``positions`` (4,), m/rad; payload at rest; time 0.
 
-        Rebuilds the PyBullet world (resetSimulation, then gravity, solver settings, URDF and
-        motor setup again), so a reset run is bit-identical to a fresh instance's. The reference
-        becomes ``positions`` with zero velocity and acceleration.
+        A reset run is bit-identical to a fresh instance's (tested, also after runs that pushed
+        the joints into their limits): the arm's whole dynamic state is its joint positions and
+        velocities (no contacts, external forces and torques last one step), so resetting
+        those is enough; rebuilding the world (resetSimulation, URDF) as the first reset does
+        cost 1.6 ms, a tenth of a 240 Hz trial. The reference becomes ``positions`` with zero
+        velocity and acceleration.
 
         Raises:
             ValueError: ``positions`` is not 4 finite numbers within the joint limits.
@@ -745,22 +930,24 @@ class GantrySim:
         target = _as_joint_tuple(positions, "positions")
         _check_within_limits(target, "positions")
         client = self._require_client()
-        self._build_world()
+        if self._body_id < 0:
+            self._build_world()
         for joint in range(NUM_JOINTS):
             pybullet.resetJointState(
                 self._body_id, joint, target[joint], 0.0, physicsClientId=client
             )
         self._step_count = 0
-        self._reference_position: tuple[float, ...] = target
-        self._reference_velocity: tuple[float, ...] = (0.0,) * NUM_JOINTS
-        self._reference_acceleration: tuple[float, ...] = (0.0,) * NUM_JOINTS
+        # Tuples from set_reference, lists (rows of a table) from run(); never mutated.
+        self._reference_position: Sequence[float] = target
+        self._reference_velocity: Sequence[float] = (0.0,) * NUM_JOINTS
+        self._reference_acceleration: Sequence[float] = (0.0,) * NUM_JOINTS
         self._efforts: tuple[float, ...] = (0.0,) * NUM_JOINTS
         # Payload relative displacement (m) and velocity (m/s), world x then y.
-        self._payload_x = [0.0, 0.0]
-        self._payload_v = [0.0, 0.0]
+        self._payload_x: tuple[float, float] = (0.0, 0.0)
+        self._payload_v: tuple[float, float] = (0.0, 0.0)
         self._tool_acceleration: Vec3 = (0.0, 0.0, 0.0)
         self._read_back(first=True)
-        return self._state
+        return self.state
 
     def close(self) -> None:
         """Disconnect the physics client and delete the temporary URDF. Idempotent."""
@@ -814,48 +1001,184 @@ class GantrySim:
         Raises:
             ValueError: wrong length, non-finite values, or position outside the limits.
         """
-        ref_position = _as_joint_tuple(position, "position")
-        _check_within_limits(ref_position, "position")
-        ref_velocity = _as_joint_tuple(velocity, "velocity")
-        ref_acceleration = _as_joint_tuple(acceleration, "acceleration")
+        # Called every physics step: a fast check first; anything it doubts goes through the
+        # careful one, which names the problem.
+        ref_position: tuple[float, ...]
+        ref_velocity: tuple[float, ...]
+        ref_acceleration: tuple[float, ...]
+        try:
+            p0, p1, p2, p3 = position
+            v0, v1, v2, v3 = velocity
+            a0, a1, a2, a3 = acceleration
+            ref_position = (float(p0), float(p1), float(p2), float(p3))
+            ref_velocity = (float(v0), float(v1), float(v2), float(v3))
+            ref_acceleration = (float(a0), float(a1), float(a2), float(a3))
+        except (TypeError, ValueError):
+            ref_position, ref_velocity, ref_acceleration = self._checked_reference(
+                position, velocity, acceleration
+            )
+        low, high = self._position_low, self._position_high
+        # x - x is 0.0 exactly for every finite x and NaN for inf and NaN.
+        if not (
+            low[0] <= ref_position[0] <= high[0]
+            and low[1] <= ref_position[1] <= high[1]
+            and low[2] <= ref_position[2] <= high[2]
+            and low[3] <= ref_position[3] <= high[3]
+            and (v0 := ref_velocity[0]) - v0 + (v1 := ref_velocity[1]) - v1 == 0.0
+            and (v2 := ref_velocity[2]) - v2 + (v3 := ref_velocity[3]) - v3 == 0.0
+            and (a0 := ref_acceleration[0]) - a0 + (a1 := ref_acceleration[1]) - a1 == 0.0
+            and (a2 := ref_acceleration[2]) - a2 + (a3 := ref_acceleration[3]) - a3 == 0.0
+        ):
+            ref_position, ref_velocity, ref_acceleration = self._checked_reference(
+                position, velocity, acceleration
+            )
         self._reference_position = ref_position
         self._reference_velocity = ref_velocity
         self._reference_acceleration = ref_acceleration
 
-    def _servo_efforts(self) -> tuple[float, ...]:
-        """Computed-torque efforts on the (wrong) model, saturated to the effort limits.
+    @staticmethod
+    def _checked_reference(
+        position: JointValues, velocity: JointValues, acceleration: JointValues
+    ) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+        """The careful check of ``set_reference``: raises ValueError naming the problem."""
+        ref_position = _as_joint_tuple(position, "position")
+        _check_within_limits(ref_position, "position")
+        return (
+            ref_position,
+            _as_joint_tuple(velocity, "velocity"),
+            _as_joint_tuple(acceleration, "acceleration"),
+        )
 
-        ``effort = (1 + model_error) * ID(q, qd, a_ref + kp e + kd e')``: PyBullet's inverse
-        dynamics of the true arm is linear in its masses and inertias, so scaling it is exactly
-        a model whose every mass and inertia is off by ``model_error``. The payload is not in
-        the model at all (a real controller would not know the vial's contents either).
+    def step(self) -> SimState:
+        """Advance one physics step (``1 / physics_rate_hz`` s) and return the new state.
+
+        One step is six PyBullet calls: inverse dynamics, the motor torques, the payload's
+        reaction force, stepSimulation, the joint states and the tool link's state. The servo
+        law and the payload run on plain floats (numpy's per-call overhead on 2- to 4-vectors
+        costs more than the arithmetic).
+
+        Raises:
+            RuntimeError: the simulator is closed.
         """
+        client = self._client_id
+        if client is None:
+            raise RuntimeError("GantrySim is closed")
+        body = self._body_id
         q, qd = self._q, self._qd
+        kp, kd = self._kp, self._kd
+        p_ref, v_ref, a_ref = (
+            self._reference_position,
+            self._reference_velocity,
+            self._reference_acceleration,
+        )
+        # Computed torque on the (wrong) model: effort = (1 + model_error) * ID(q, qd, a_cmd),
+        # a_cmd = a_ref + kp e + kd e'. PyBullet's inverse dynamics of the true arm is linear in
+        # its masses and inertias, so scaling it is exactly a model whose every mass and
+        # inertia is off by model_error. The payload is not in the model at all (a real
+        # controller would not know the vial's contents either).
         commanded_acceleration = [
-            a_ref + kp * (p_ref - p) + kd * (v_ref - v)
-            for a_ref, p_ref, v_ref, p, v, kp, kd in zip(
-                self._reference_acceleration,
-                self._reference_position,
-                self._reference_velocity,
-                q,
-                qd,
-                self._kp,
-                self._kd,
-                strict=True,
-            )
+            a_ref[0] + kp[0] * (p_ref[0] - q[0]) + kd[0] * (v_ref[0] - qd[0]),
+            a_ref[1] + kp[1] * (p_ref[1] - q[1]) + kd[1] * (v_ref[1] - qd[1]),
+            a_ref[2] + kp[2] * (p_ref[2] - q[2]) + kd[2] * (v_ref[2] - qd[2]),
+            a_ref[3] + kp[3] * (p_ref[3] - q[3]) + kd[3] * (v_ref[3] - qd[3]),
         ]
-        model_efforts = pybullet.calculateInverseDynamics(
-            self._body_id,
-            list(q),
-            list(qd),
-            commanded_acceleration,
-            physicsClientId=self._client_id,
+        e0, e1, e2, e3 = pybullet.calculateInverseDynamics(
+            body, q, qd, commanded_acceleration, physicsClientId=client
         )
         scale = self._model_scale
-        return tuple(
-            min(max(scale * effort, -limit), limit)
-            for effort, limit in zip(model_efforts, self._effort_limits, strict=True)
+        e0, e1, e2, e3 = scale * e0, scale * e1, scale * e2, scale * e3
+        l0, l1, l2, l3 = self._effort_limits
+        # Saturation, as min(max(e, -l), l) but without four builtin calls per joint.
+        efforts = (
+            e0 if -l0 <= e0 <= l0 else (l0 if e0 > l0 else -l0),
+            e1 if -l1 <= e1 <= l1 else (l1 if e1 > l1 else -l1),
+            e2 if -l2 <= e2 <= l2 else (l2 if e2 > l2 else -l2),
+            e3 if -l3 <= e3 <= l3 else (l3 if e3 > l3 else -l3),
         )
+        # Torques in TORQUE_CONTROL mode are consumed by one stepSimulation: re-apply each step.
+        pybullet.setJointMotorControlArray(
+            body, _JOINT_INDICES, pybullet.TORQUE_CONTROL, forces=efforts, physicsClientId=client
+        )
+        if self._payload_mass > 0.0:
+            self._apply_payload_reaction()
+        pybullet.stepSimulation(physicsClientId=client)
+        self._step_count += 1
+        self._efforts = efforts
+        self._read_back(first=False)
+        return self.state
+
+    def run(
+        self,
+        positions: npt.ArrayLike,
+        velocities: npt.ArrayLike,
+        accelerations: npt.ArrayLike,
+        every: tuple[int, int, int],
+        on_step: Callable[[int, bool], None] | None = None,
+    ) -> TrialSamples:
+        """Follow a whole reference table and record the sensors at their rates: one trial.
+
+        Row k of the (S, 4) references is the setpoint for the step from ``k dt`` to
+        ``(k + 1) dt`` after the current state (as ``set_reference`` before the k-th
+        ``step``); the run takes S steps. Joint states are recorded after every ``every[0]``-th
+        step, the IMU after every ``every[1]``-th, the payload after every ``every[2]``-th, and
+        all three after the last step. ``on_step(step, last)``, if given, is called after each
+        step (1-based), with ``self.state`` current, e.g. to stream the samples as well.
+
+        The same physics as ``set_reference`` + ``step`` (bit for bit, tested), with the
+        references checked once for the whole table and the samples kept as the raw floats
+        they are until the end, where they become arrays.
+
+        Raises:
+            ValueError: the tables are not (S, 4) finite numbers, a position is outside the
+                joint limits, or a rate divisor is below 1.
+            RuntimeError: the simulator is closed.
+        """
+        table = [
+            _checked_table(values, name)
+            for values, name in (
+                (positions, "positions"),
+                (velocities, "velocities"),
+                (accelerations, "accelerations"),
+            )
+        ]
+        if not table[0].shape == table[1].shape == table[2].shape:
+            raise ValueError(
+                "positions, velocities and accelerations must have the same shape, got "
+                f"{table[0].shape}, {table[1].shape} and {table[2].shape}"
+            )
+        outside = np.argwhere(
+            (table[0] < np.asarray(self._position_low))
+            | (table[0] > np.asarray(self._position_high))
+        )
+        if outside.size:
+            row = int(outside[0][0])
+            _check_within_limits(table[0][row], f"positions row {row}: position")
+        joint_every, imu_every, payload_every = (int(v) for v in every)
+        if min(joint_every, imu_every, payload_every) < 1:
+            raise ValueError(f"every must be 3 integers >= 1, got {every}")
+        self._require_client()
+        rows = zip(*(values.tolist() for values in table), strict=True)
+        steps = table[0].shape[0]
+        joints: list[tuple[int, Any, Any, Any]] = []
+        imu: list[tuple[int, Any, Any, Any]] = []
+        payload: list[tuple[int, Any]] = []
+        for step, (position, velocity, acceleration) in enumerate(rows, start=1):
+            self._reference_position = position
+            self._reference_velocity = velocity
+            self._reference_acceleration = acceleration
+            self.step()
+            last = step == steps
+            if last or step % joint_every == 0:
+                joints.append((step, self._q, self._qd, self._efforts))
+            if last or step % imu_every == 0:
+                imu.append(
+                    (step, self._orientation, self._tool_angular_velocity, self._tool_acceleration)
+                )
+            if last or step % payload_every == 0:
+                payload.append((step, self._payload_x))
+            if on_step is not None:
+                on_step(step, last)
+        return _samples(joints, imu, payload, self._config.gravity)
 
     def _apply_payload_reaction(self) -> None:
         """Push the payload's reaction onto the tool link for the coming step.
@@ -871,22 +1194,20 @@ class GantrySim:
         External forces last one step in PyBullet, hence re-applied every step.
         """
         mass = self._payload_mass
-        if mass <= 0.0:
-            return
         stiffness, damping = self._payload_stiffness_per_kg, self._payload_damping_per_kg
         phi00, phi01, phi10, phi11 = self._payload_half_transition
         gamma0, gamma1 = self._payload_half_input_gain
-        horizontal = []
-        for axis in (0, 1):
-            displacement, velocity = self._payload_x[axis], self._payload_v[axis]
-            base_acceleration = self._tool_acceleration[axis]
-            mid_displacement = phi00 * displacement + phi01 * velocity + gamma0 * base_acceleration
-            mid_velocity = phi10 * displacement + phi11 * velocity + gamma1 * base_acceleration
-            horizontal.append(mass * (stiffness * mid_displacement + damping * mid_velocity))
+        x0, x1 = self._payload_x
+        v0, v1 = self._payload_v
+        base0, base1, base2 = self._tool_acceleration
+        mid_x0 = phi00 * x0 + phi01 * v0 + gamma0 * base0
+        mid_v0 = phi10 * x0 + phi11 * v0 + gamma1 * base0
+        mid_x1 = phi00 * x1 + phi01 * v1 + gamma0 * base1
+        mid_v1 = phi10 * x1 + phi11 * v1 + gamma1 * base1
         force = (
-            horizontal[0],
-            horizontal[1],
-            -mass * (self._config.gravity + self._tool_acceleration[2]),
+            mass * (stiffness * mid_x0 + damping * mid_v0),
+            mass * (stiffness * mid_x1 + damping * mid_v1),
+            -mass * (self._config.gravity + base2),
         )
         pybullet.applyExternalForce(
             self._body_id,
@@ -897,44 +1218,21 @@ class GantrySim:
             physicsClientId=self._client_id,
         )
 
-    def step(self) -> SimState:
-        """Advance one physics step (``1 / physics_rate_hz`` s) and return the new state.
-
-        Raises:
-            RuntimeError: the simulator is closed.
-        """
-        client = self._require_client()
-        efforts = self._servo_efforts()
-        # Torques in TORQUE_CONTROL mode are consumed by one stepSimulation: re-apply each step.
-        pybullet.setJointMotorControlArray(
-            self._body_id,
-            _JOINT_INDICES,
-            pybullet.TORQUE_CONTROL,
-            forces=efforts,
-            physicsClientId=client,
-        )
-        self._apply_payload_reaction()
-        pybullet.stepSimulation(physicsClientId=client)
-        self._step_count += 1
-        self._efforts = efforts
-        self._read_back(first=False)
-        return self._state
-
     # ---------------------------------------------------------------- readout
 
     def _read_back(self, first: bool) -> None:
-        """Read joints and tool link, advance the payload, and build ``self._state``.
+        """Read joints and tool link and advance the payload.
 
         Args:
             first: True right after a reset: the arm is at rest, so the acceleration is zero and
                 the payload is not advanced.
         """
         client = self._client_id
-        joint_states = pybullet.getJointStates(
+        s0, s1, s2, s3 = pybullet.getJointStates(
             self._body_id, _JOINT_INDICES, physicsClientId=client
         )
-        self._q = tuple(js[0] for js in joint_states)
-        self._qd = tuple(js[1] for js in joint_states)
+        self._q = (s0[0], s1[0], s2[0], s3[0])
+        self._qd = (s0[1], s1[1], s2[1], s3[1])
         # Without computeForwardKinematics/computeLinkVelocity PyBullet returns stale values.
         link_state = pybullet.getLinkState(
             self._body_id,
@@ -945,83 +1243,59 @@ class GantrySim:
         )
         # [4]/[5]: URDF link frame pose; [6]/[7]: velocities of the inertial frame, which the
         # URDF puts at the tool link origin, so they are the IMU point's velocities.
-        tool_position: Vec3 = link_state[4]
-        tool_orientation: tuple[float, float, float, float] = link_state[5]
-        if tool_orientation[3] < 0.0:
+        orientation = link_state[5]
+        if orientation[3] < 0.0:
             # q and -q are the same rotation; report the w >= 0 one so consumers see no flips.
-            tool_orientation = (
-                -tool_orientation[0],
-                -tool_orientation[1],
-                -tool_orientation[2],
-                -tool_orientation[3],
-            )
+            orientation = (-orientation[0], -orientation[1], -orientation[2], -orientation[3])
         tool_velocity: Vec3 = link_state[6]
-        tool_angular_velocity: Vec3 = link_state[7]
-
         if first:
             tool_acceleration: Vec3 = (0.0, 0.0, 0.0)
         else:
             # Bullet integrates semi-implicitly (v += a dt), so this difference is exactly the
             # acceleration the tool underwent during the step (honest: no reference involved).
-            rate = self._config.physics_rate_hz
+            rate = self._rate
             previous = self._tool_velocity
             tool_acceleration = (
                 (tool_velocity[0] - previous[0]) * rate,
                 (tool_velocity[1] - previous[1]) * rate,
                 (tool_velocity[2] - previous[2]) * rate,
             )
-            self._advance_payload(tool_acceleration[0], tool_acceleration[1])
-        self._tool_position = tool_position
+            # Exact ZOH update of the payload over the step, driven by that acceleration.
+            phi00, phi01, phi10, phi11 = self._payload_transition
+            gamma0, gamma1 = self._payload_input_gain
+            x0, x1 = self._payload_x
+            v0, v1 = self._payload_v
+            base0, base1 = tool_acceleration[0], tool_acceleration[1]
+            self._payload_x = (
+                phi00 * x0 + phi01 * v0 + gamma0 * base0,
+                phi00 * x1 + phi01 * v1 + gamma0 * base1,
+            )
+            self._payload_v = (
+                phi10 * x0 + phi11 * v0 + gamma1 * base0,
+                phi10 * x1 + phi11 * v1 + gamma1 * base1,
+            )
+        self._tool_position = link_state[4]
+        self._orientation = orientation
         self._tool_velocity = tool_velocity
+        self._tool_angular_velocity = link_state[7]
         self._tool_acceleration = tool_acceleration
+        self._cached_state = None
 
-        stiffness, damping = self._payload_stiffness_per_kg, self._payload_damping_per_kg
-        payload_acceleration = [
-            -stiffness * self._payload_x[axis]
-            - damping * self._payload_v[axis]
-            - tool_acceleration[axis]
-            for axis in (0, 1)
-        ]
-        # Accelerometers measure specific force a - g_vec (REP 145): +g up when at rest.
-        gravity = self._config.gravity
-        specific_force_world = (
-            tool_acceleration[0],
-            tool_acceleration[1],
-            tool_acceleration[2] + gravity,
+    def _raw_state(self) -> _RawState:
+        return (
+            self._step_count * self._dt,
+            self._q,
+            self._qd,
+            self._efforts,
+            self._reference_position,
+            self._tool_position,
+            self._orientation,
+            self._tool_velocity,
+            self._tool_angular_velocity,
+            self._tool_acceleration,
+            self._payload_x,
+            self._payload_v,
         )
-        self._state = SimState(
-            time=self._step_count * self._dt,
-            positions=np.array(self._q),
-            velocities=np.array(self._qd),
-            efforts=np.array(self._efforts),
-            reference_positions=np.array(self._reference_position),
-            tool_position_world=np.array(tool_position),
-            tool_linear_velocity_world=np.array(tool_velocity),
-            tool_linear_acceleration_world=np.array(tool_acceleration),
-            imu_linear_acceleration=np.array(
-                _rotate_into_frame(tool_orientation, specific_force_world)
-            ),
-            imu_angular_velocity=np.array(
-                _rotate_into_frame(tool_orientation, tool_angular_velocity)
-            ),
-            imu_orientation_xyzw=np.array(tool_orientation),
-            payload_displacement=np.array(self._payload_x),
-            payload_velocity=np.array(self._payload_v),
-            payload_acceleration=np.array(payload_acceleration),
-        )
-
-    def _advance_payload(self, tool_acceleration_x: float, tool_acceleration_y: float) -> None:
-        """Exact ZOH update of the payload over one step driven by the tool's acceleration."""
-        phi00, phi01, phi10, phi11 = self._payload_transition
-        gamma0, gamma1 = self._payload_input_gain
-        for axis, base_acceleration in ((0, tool_acceleration_x), (1, tool_acceleration_y)):
-            displacement, velocity = self._payload_x[axis], self._payload_v[axis]
-            self._payload_x[axis] = (
-                phi00 * displacement + phi01 * velocity + gamma0 * base_acceleration
-            )
-            self._payload_v[axis] = (
-                phi10 * displacement + phi11 * velocity + gamma1 * base_acceleration
-            )
 
 
 def write_default_urdf(path: str | None = None) -> str:

@@ -551,3 +551,121 @@ def test_checked_in_urdf_is_the_default_rendering() -> None:
     assert os.path.isfile(path), "run `python -m sim_bridge.gantry_sim` to write it"
     with open(path, encoding="utf-8") as urdf_file:
         assert urdf_file.read() == generate_urdf(SimConfig())
+
+
+# ------------------------------------------------------------------------------ speed paths
+
+
+def quintic_table(rate_hz: float, duration: float, hold_s: float) -> tuple[np.ndarray, ...]:
+    """(S, 4) position, velocity, acceleration references of START -> GOAL, then a hold."""
+    path = quintic_path(duration)
+    deltas = np.subtract(GOAL, START)
+    samples = np.array([path(k / rate_hz) for k in range(round((duration + hold_s) * rate_hz))])
+    return (
+        np.add(START, samples[:, :1] * deltas),
+        samples[:, 1:2] * deltas,
+        samples[:, 2:3] * deltas,
+    )
+
+
+@pytest.mark.parametrize("rate", [240.0, 1000.0])
+def test_run_is_stepping_bit_for_bit(rate: float) -> None:
+    """GantrySim.run (a whole trial) against set_reference + step and the SimState fields."""
+    positions, velocities, accelerations = quintic_table(rate, 1.0, 0.5)
+    every = (5, 2, 4)
+    with GantrySim(SimConfig(physics_rate_hz=rate)) as arm:
+        arm.reset(START)
+        stepped: dict[str, list[np.ndarray]] = {"joint": [], "imu": [], "payload": []}
+        for k in range(positions.shape[0]):
+            arm.set_reference(positions[k], velocities[k], accelerations[k])
+            state = arm.step()
+            last = k + 1 == positions.shape[0]
+            if last or (k + 1) % every[0] == 0:
+                stepped["joint"].append(
+                    np.concatenate([[k + 1], state.positions, state.velocities, state.efforts])
+                )
+            if last or (k + 1) % every[1] == 0:
+                stepped["imu"].append(
+                    np.concatenate(
+                        [
+                            [k + 1],
+                            state.imu_orientation_xyzw,
+                            state.imu_angular_velocity,
+                            state.imu_linear_acceleration,
+                        ]
+                    )
+                )
+            if last or (k + 1) % every[2] == 0:
+                stepped["payload"].append(np.concatenate([[k + 1], state.payload_displacement]))
+        end = arm.state
+        arm.reset(START)
+        calls: list[tuple[int, bool]] = []
+        run = arm.run(
+            positions, velocities, accelerations, every, lambda s, last: calls.append((s, last))
+        )
+        assert np.array_equal(arm.state.positions, end.positions)
+    assert calls[-1] == (positions.shape[0], True) and len(calls) == positions.shape[0]
+    joint = np.column_stack(
+        [run.joint_steps, run.joint_positions, run.joint_velocities, run.joint_efforts]
+    )
+    imu = np.column_stack(
+        [
+            run.imu_steps,
+            run.imu_orientation_xyzw,
+            run.imu_angular_velocity,
+            run.imu_linear_acceleration,
+        ]
+    )
+    payload = np.column_stack([run.payload_steps, run.payload_displacement])
+    assert np.array_equal(joint, np.array(stepped["joint"]))
+    assert np.array_equal(imu, np.array(stepped["imu"]))
+    assert np.array_equal(payload, np.array(stepped["payload"]))
+    assert np.any(run.payload_displacement != 0.0)
+
+
+def test_run_refuses_bad_tables(sim: GantrySim) -> None:
+    positions, velocities, accelerations = quintic_table(240.0, 0.2, 0.0)
+    outside = positions.copy()
+    outside[7, 2] = 0.35
+    with pytest.raises(ValueError, match=r"row 7.*joint_z"):
+        sim.run(outside, velocities, accelerations, (1, 1, 1))
+    broken = velocities.copy()
+    broken[3, 1] = np.nan
+    with pytest.raises(ValueError, match="velocities must be finite, row 3"):
+        sim.run(positions, broken, accelerations, (1, 1, 1))
+    with pytest.raises(ValueError, match="same shape"):
+        sim.run(positions, velocities[:-1], accelerations, (1, 1, 1))
+    with pytest.raises(ValueError, match=r"\(S, 4\)"):
+        sim.run(positions[:, :3], velocities, accelerations, (1, 1, 1))
+    with pytest.raises(ValueError, match="every"):
+        sim.run(positions, velocities, accelerations, (1, 0, 1))
+
+
+def test_reset_after_the_limits_is_a_fresh_instance() -> None:
+    """reset() restores the joint state only (no world rebuild): a run after a reset that
+    follows a run driven hard into the joint limits is bit-identical to a fresh instance's."""
+    positions, velocities, accelerations = quintic_table(240.0, 1.0, 0.3)
+    with GantrySim(SimConfig(physics_rate_hz=240.0)) as fresh:
+        fresh.reset(START)
+        expected = fresh.run(positions, velocities, accelerations, (1, 1, 1))
+    with GantrySim(SimConfig(physics_rate_hz=240.0)) as used:
+        corner = (0.0, 0.0, 0.0, -math.pi)
+        used.reset(corner)
+        for _ in range(300):  # drive into the lower limits with saturated efforts
+            used.set_reference(corner, (-5.0,) * 4, (-50.0,) * 4)
+            used.step()
+        used.reset(START)
+        again = used.run(positions, velocities, accelerations, (1, 1, 1))
+    for name in ("joint_positions", "joint_velocities", "imu_linear_acceleration"):
+        assert np.array_equal(getattr(expected, name), getattr(again, name)), name
+
+
+def test_reference_fast_path_takes_arrays_and_refuses_nan(sim: GantrySim) -> None:
+    zeros = np.zeros(4)
+    sim.set_reference(np.array(START), zeros, zeros)  # numpy rows, as the node passes them
+    with pytest.raises(ValueError, match="acceleration"):
+        sim.set_reference(START, zeros, (0.0, float("nan"), 0.0, 0.0))
+    with pytest.raises(ValueError, match="position"):
+        sim.set_reference((0.1, float("nan"), 0.1, 0.0), zeros, zeros)
+    with pytest.raises(ValueError, match="velocity"):
+        sim.set_reference(START, "abcd", zeros)
