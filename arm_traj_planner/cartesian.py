@@ -138,6 +138,15 @@ class LambdaProfile(Protocol):
         ...
 
 
+class TimedPath(Protocol):
+    """What PathTrajectory needs of a path: joints and their lam-derivatives (a
+    CartesianSegment, or a blending.BlendedPath)."""
+
+    def joint_lambda_derivatives(
+        self, kinematics: GantryKinematics, lam: ArrayLike
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]: ...
+
+
 @dataclass(frozen=True)
 class CartesianSegment:
     """A tool-point path with Q turning linearly in ``lam`` from ``q_start`` to ``q_end`` (rad)."""
@@ -194,7 +203,7 @@ class CartesianSegment:
 
 
 def _joint_time_derivatives(
-    segment: CartesianSegment,
+    segment: TimedPath,
     kinematics: GantryKinematics,
     lam: FloatArray,
     lam_dot: FloatArray,
@@ -222,7 +231,7 @@ class PathTrajectory:
 
     def __init__(
         self,
-        segment: CartesianSegment,
+        segment: TimedPath,
         kinematics: GantryKinematics,
         lambda_profile: LambdaProfile,
         joint_names: Sequence[str] = JOINT_NAMES,

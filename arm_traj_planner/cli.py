@@ -91,6 +91,15 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("line", "arc"),
         help="path: the motion of each segment",
     )
+    plan_parser.add_argument(
+        "--blend-radius",
+        nargs="+",
+        type=float,
+        default=(),
+        metavar="R",
+        help="path: blend radius (m) at the waypoints, one for every inner waypoint or one "
+        "per waypoint (the last 0); 0 = stop there",
+    )
     plan_parser.add_argument("--max-duration", type=float, default=0.0, help="s; 0 = config")
     plan_parser.add_argument(
         "--vibration-frequency",
@@ -159,6 +168,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         via=arguments.via,
         waypoints=arguments.waypoints,
         segment_motions=arguments.segments,
+        blend_radii=arguments.blend_radius,
         max_duration=arguments.max_duration,
         seed=arguments.seed,
         vibration_frequency=arguments.vibration_frequency,

@@ -187,6 +187,14 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         high=1.0,
     ),
     ParameterSpec(
+        "max_lateral_acceleration",
+        2.0,
+        "Largest lateral (centripetal) acceleration of the tool point in a blended path's "
+        "corners (m/s^2); it also bounds the liquid's surface tilt there (about a/g).",
+        low=1e-3,
+        high=1e3,
+    ),
+    ParameterSpec(
         "optimizer_particles", 7, "Swarm or population size (paper: 7).", low=2, high=1000
     ),
     ParameterSpec(
@@ -323,6 +331,7 @@ class PlannerConfig:
     objective: str = "peak_accel_normalized"
     sample_rate_hz: float = 100.0
     tool_offset: float = 0.05
+    max_lateral_acceleration: float = 2.0
     optimizer_particles: int = 7
     optimizer_iterations: int = 9
     rtppso_w_min: float = 0.0

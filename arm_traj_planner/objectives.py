@@ -130,14 +130,15 @@ def limit_excess(
 
 
 def trajectory_excess(trajectory: Any, limits: Limits) -> float:
-    """limit_excess of anything with peak_velocity / peak_acceleration / peak_jerk / duration."""
+    """limit_excess of anything with peak_velocity / peak_acceleration / peak_jerk / duration,
+    plus its ``extra_limit_excess`` if it has one (a blended path's lateral acceleration)."""
     return limit_excess(
         trajectory.peak_velocity,
         trajectory.peak_acceleration,
         trajectory.peak_jerk,
         trajectory.duration,
         limits,
-    )
+    ) + float(getattr(trajectory, "extra_limit_excess", 0.0))
 
 
 def _max_with_tie_break(values: NDArray[np.float64]) -> float:

@@ -17,10 +17,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .blending import DESIGN_BOUNDS, BlendDesign, BlendedPath, BlendPlanner, LinearLambda
 from .cartesian import (
     DURATION_MARGIN,
     CartesianSegment,
@@ -46,6 +48,8 @@ U_CRUISE_BOUNDS = (0.0, 0.98)
 # i.e. infinite joint jerk, which the sampled peaks would not see.
 PATH_JERK_SHARE_BOUNDS = (0.02, 1.0)
 PER_SEGMENT = 3
+#: A blended path's block: its BlendDesign (cruise, corner, accel, jerk scales).
+PER_BLENDED = 4
 
 
 @dataclass(frozen=True)
@@ -59,6 +63,10 @@ class PathCandidate:
     peak_velocity: FloatArray
     peak_acceleration: FloatArray
     peak_jerk: FloatArray
+    peak_lateral_acceleration: float = 0.0
+    """Largest lateral acceleration of the tool in blended corners (m/s^2; 0 without)."""
+    extra_limit_excess: float = 0.0
+    """Relative excess over max_lateral_acceleration (objectives.trajectory_excess adds it)."""
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -100,21 +108,28 @@ class PathMoveFamily:
     """
 
     joint_names: tuple[str, ...]
-    segments: tuple[CartesianSegment, ...]
+    segments: tuple[CartesianSegment | BlendedPath, ...]
     kinematics: GantryKinematics
     axis_limits: tuple[AxisLimits, ...]
     max_duration: float
     variable_duration: bool = False
-    planners: tuple[SegmentPlanner, ...] = field(init=False)
+    max_lateral_acceleration: float = float("inf")
+    planners: tuple[SegmentPlanner | BlendPlanner, ...] = field(init=False)
     shortest: float = field(init=False)
     _shares: FloatArray = field(init=False)
+    _offsets: NDArray[np.int_] = field(init=False)
 
     def __post_init__(self) -> None:
         moving = tuple(s for s in self.segments if not s.is_motionless)
         object.__setattr__(self, "segments", moving or self.segments[:1])
         planners = tuple(
-            SegmentPlanner(segment, self.kinematics, self.axis_limits) for segment in self.segments
+            BlendPlanner(segment, self.kinematics, DURATION_MARGIN)
+            if isinstance(segment, BlendedPath)
+            else SegmentPlanner(segment, self.kinematics, self.axis_limits)
+            for segment in self.segments
         )
+        sizes = [PER_BLENDED if isinstance(p, BlendPlanner) else PER_SEGMENT for p in planners]
+        object.__setattr__(self, "_offsets", np.concatenate([[0], np.cumsum(sizes)]).astype(int))
         shortest_each = np.array([planner.shortest_duration() for planner in planners])
         total = float(shortest_each.sum())
         object.__setattr__(self, "planners", planners)
@@ -130,11 +145,19 @@ class PathMoveFamily:
 
     @property
     def dimension(self) -> int:
-        return PER_SEGMENT * len(self.segments) + int(self.variable_duration)
+        return int(self._offsets[-1]) + int(self.variable_duration)
+
+    def _block(self, x: FloatArray, index: int) -> FloatArray:
+        return x[self._offsets[index] : self._offsets[index + 1]]
 
     @property
     def bounds(self) -> FloatArray:
-        rows = [U_ACCEL_BOUNDS, U_CRUISE_BOUNDS, PATH_JERK_SHARE_BOUNDS] * len(self.segments)
+        rows: list[tuple[float, float]] = []
+        for planner in self.planners:
+            if isinstance(planner, BlendPlanner):
+                rows.extend(tuple(row) for row in DESIGN_BOUNDS)
+            else:
+                rows.extend([U_ACCEL_BOUNDS, U_CRUISE_BOUNDS, PATH_JERK_SHARE_BOUNDS])
         if self.variable_duration:
             rows.append((0.0, 1.0))
         return np.array(rows, dtype=float)
@@ -173,10 +196,25 @@ class PathMoveFamily:
         durations = self.segment_durations(self.duration_of(x))
         pieces = []
         peaks = np.zeros((3, len(self.joint_names)))
+        lateral = 0.0
         for index, (segment, planner, duration) in enumerate(
             zip(self.segments, self.planners, durations, strict=True)
         ):
-            shape = _shape(x[index * PER_SEGMENT : (index + 1) * PER_SEGMENT])
+            if isinstance(planner, BlendPlanner):
+                design_peaks = planner.peaks(BlendDesign.from_array(self._block(x, index)))
+                pieces.append(
+                    PathTrajectory(
+                        design_peaks.path,
+                        self.kinematics,
+                        LinearLambda(float(duration)),
+                        self.joint_names,
+                    )
+                )
+                v, a, j, lat = design_peaks.at_duration(float(duration))
+                peaks = np.maximum(peaks, np.array([v, a, j]))
+                lateral = max(lateral, lat)
+                continue
+            shape = _shape(self._block(x, index))
             profile = DoubleS.fixed_time(0.0, 1.0, float(duration), *shape)
             pieces.append(PathTrajectory(segment, self.kinematics, profile, self.joint_names))
             if segment.is_motionless or duration <= 0.0:
@@ -191,7 +229,12 @@ class PathMoveFamily:
             )
             peaks = np.maximum(peaks, scaled)
         trajectory = pieces[0] if len(pieces) == 1 else MultiSegmentTrajectory(pieces)
-        return PathCandidate(trajectory, peaks[0], peaks[1], peaks[2])
+        excess = 0.0
+        if lateral > 0.0:
+            # The same margin as the axis limits (acceleration: margin squared).
+            ratio = lateral * DURATION_MARGIN**2 / self.max_lateral_acceleration
+            excess = max(0.0, ratio - (1.0 + 1e-9))
+        return PathCandidate(trajectory, peaks[0], peaks[1], peaks[2], lateral, excess)
 
     def fitness_function(
         self, objective: str, weights: Weights = DEFAULT_WEIGHTS, evaluator: Evaluator | None = None
@@ -200,8 +243,14 @@ class PathMoveFamily:
         closed form for their peaks)."""
         return trajectory_fitness_function(self.decode, self.limits, objective, weights, evaluator)
 
-    def _x_from_shapes(self, shapes: Sequence[Sequence[float]], u_duration: float) -> FloatArray:
-        x = np.concatenate([_encode(shape) for shape in shapes])
+    def _x_from_shapes(self, shapes: Sequence[Any], u_duration: float) -> FloatArray:
+        """Shapes (lam shapes, or BlendDesigns for blended paths) -> decision vector."""
+        x = np.concatenate(
+            [
+                shape.as_array() if isinstance(shape, BlendDesign) else _encode(shape)
+                for shape in shapes
+            ]
+        )
         x = np.clip(x, self.bounds[: len(x), 0], self.bounds[: len(x), 1])
         return np.append(x, u_duration) if self.variable_duration else x
 
@@ -210,8 +259,14 @@ class PathMoveFamily:
         or, for a segment where that breaks a limit, its fastest shape (always feasible)."""
         hand_tuned = np.array([BASELINE_ACCEL_FRACTION, BASELINE_CRUISE_SHARE, BASELINE_JERK_SHARE])
         durations = self.segment_durations(self.max_duration)
-        shapes = []
+        shapes: list[Any] = []
         for planner, duration in zip(self.planners, durations, strict=True):
+            if isinstance(planner, BlendPlanner):
+                design = BlendDesign()
+                if not planner.fits(planner.peaks(design), float(duration)):
+                    design = planner.fastest().path.design
+                shapes.append(design)
+                continue
             shape = _shape(hand_tuned)
             if not planner.segment.is_motionless:
                 peaks = planner.peaks(shape)
@@ -228,16 +283,23 @@ class PathMoveFamily:
         """The pattern-search optimum of SegmentPlanner for acceleration objectives, the
         fastest shapes for 'duration'; None for the others."""
         if objective == "duration":
-            shapes = [planner.fastest().shape for planner in self.planners]
+            shapes = [
+                planner.fastest().path.design
+                if isinstance(planner, BlendPlanner)
+                else planner.fastest().shape
+                for planner in self.planners
+            ]
             return self._x_from_shapes(shapes, 0.0)
         if objective not in ("peak_accel_normalized", "peak_accel"):
             return None
         durations = self.segment_durations(self.max_duration)
         try:
             smoothest = [
-                planner.smoothest(float(duration))
+                planner.smoothest(float(duration)).path.design
+                if isinstance(planner, BlendPlanner)
+                else planner.smoothest(float(duration)).shape
                 for planner, duration in zip(self.planners, durations, strict=True)
             ]
         except InfeasibleError:
             return None
-        return self._x_from_shapes([peaks.shape for peaks in smoothest], 1.0)
+        return self._x_from_shapes(smoothest, 1.0)

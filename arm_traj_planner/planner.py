@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import config as cfg
+from .blending import BlendedPath, BlendError, check_blend_radii, resolve_blend_radii
 from .cartesian import (
     POSITION_CHECK_SAMPLES,
     CartesianSegment,
@@ -185,6 +186,8 @@ class _Resolved:
     segments: tuple[SegmentSpec, ...] = ()
     start_is_joints: bool = False
     payload: PayloadMode = field(default_factory=PayloadMode)
+    blend_radii: tuple[float, ...] = ()
+    """motion 'path': one radius per waypoint (m), resolved (last 0); empty otherwise."""
 
 
 def _vector(name: str, values: Sequence[float], length: int) -> NDArray[np.float64]:
@@ -326,7 +329,20 @@ def resolve_request(request: PlanRequest, config: cfg.PlannerConfig) -> _Resolve
         segments,
         request.start_is_joints,
         resolve_payload(request, config),
+        blend_radii=_blend_radii(request, motion, len(segments)),
     )
+
+
+def _blend_radii(request: PlanRequest, motion: str, waypoints: int) -> tuple[float, ...]:
+    """One blend radius per waypoint of motion 'path' (blending.resolve_blend_radii)."""
+    if motion != "path":
+        if len(request.blend_radii) != 0:
+            raise InvalidRequest(f"blend_radii is for motion 'path', not '{motion}'")
+        return ()
+    try:
+        return resolve_blend_radii(request.blend_radii, waypoints)
+    except BlendError as error:
+        raise InvalidRequest(str(error)) from None
 
 
 def _path_segments(request: PlanRequest) -> tuple[SegmentSpec, ...]:
@@ -367,7 +383,7 @@ def check_positions(name: str, positions: NDArray[np.float64], config: cfg.Plann
 
 def _cartesian_segments(
     resolved: _Resolved, config: cfg.PlannerConfig
-) -> tuple[CartesianSegment, ...]:
+) -> tuple[CartesianSegment | BlendedPath, ...]:
     """The request's segments as tool-point paths, checked against the workspace: the start
     pose (from joints if the start came from /joint_states), every segment's path on a dense
     grid (not only its ends). Raises InvalidRequest (bad geometry) or OutOfLimits (where)."""
@@ -402,7 +418,57 @@ def _cartesian_segments(
             )
         segments.append(segment)
         start = spec.end
+    if any(radius > 0.0 for radius in resolved.blend_radii):
+        return _blended_segments(tuple(segments), resolved, config)
     return tuple(segments)
+
+
+def _blended_segments(
+    segments: tuple[CartesianSegment, ...], resolved: _Resolved, config: cfg.PlannerConfig
+) -> tuple[CartesianSegment | BlendedPath, ...]:
+    """Runs of line segments joined at waypoints with a blend radius > 0 become one
+    BlendedPath each (the others stay as they are: the arm stops at radius-0 waypoints).
+    Raises InvalidRequest for radii that do not fit (blending.check_blend_radii) and
+    OutOfLimits if a blend leaves the workspace."""
+    kinds = [spec.kind for spec in resolved.segments]
+    poses = np.array([segments[0].start_pose] + [segment.end_pose for segment in segments])
+    radii = resolved.blend_radii
+    try:
+        check_blend_radii(poses, kinds, radii)
+    except BlendError as error:
+        raise InvalidRequest(str(error)) from None
+    kinematics = GantryKinematics(config.tool_offset)
+    position_limits = JointLimits(config.position_min, config.position_max)
+    limits = axis_limits_from(config.max_velocity, config.max_acceleration, config.max_jerk)
+    result: list[CartesianSegment | BlendedPath] = []
+    first = 0
+    for last in range(len(segments)):
+        if radii[last] > 0.0:
+            continue  # the run goes on through waypoint `last`
+        if last == first:
+            result.append(segments[first])
+        else:
+            try:
+                chain = BlendedPath(
+                    poses[first : last + 2],
+                    radii[first:last],
+                    limits,
+                    config.tool_offset,
+                    config.max_lateral_acceleration,
+                )
+            except BlendError as error:
+                raise InvalidRequest(str(error)) from None
+            violation = position_limits.check_path(chain.joint_positions(kinematics))
+            if violation is not None:
+                axis = violation.joint_index
+                raise OutOfLimits(
+                    f"the blended path through waypoints {first} to {last} leaves the "
+                    f"workspace: {config.joint_names[axis]} = {violation.value:.6g} is outside "
+                    f"[{config.position_min[axis]:.6g}, {config.position_max[axis]:.6g}]"
+                )
+            result.append(chain)
+        first = last + 1
+    return tuple(result)
 
 
 class LimitBreach(PlanningError):
@@ -467,6 +533,7 @@ def plan(
                 axis_limits=axis_limits,
                 max_duration=resolved.max_duration,
                 variable_duration=variable_duration,
+                max_lateral_acceleration=config.max_lateral_acceleration,
             )
     except InfeasibleError as error:
         raise Infeasible(str(error), error.shortest_duration) from None

@@ -17,6 +17,7 @@ planner:
     objective: peak_accel_normalized
     sample_rate_hz: 100.0
     tool_offset: 0.05            # m from the Q axis to the tool point
+    max_lateral_acceleration: 2.0  # m/s^2 of the tool in blended corners (liquid tilt ~ a/g)
     # The paper's RTPPSO settings (Wu et al. 2024, section 4.1).
     optimizer_particles: 7
     optimizer_iterations: 9
