@@ -11,14 +11,19 @@
   <maintainer email="dev@example.com">arm_traj_planner developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- What the code imports (test/test_package_xml.py keeps this list and the imports equal). -->
   <depend>rclpy</depend>
   <depend>arm_traj_interfaces</depend>
-  <depend>trajectory_msgs</depend>
-  <depend>sensor_msgs</depend>
-  <depend>std_msgs</depend>
-  <depend>std_srvs</depend>
   <depend>builtin_interfaces</depend>
+  <depend>geometry_msgs</depend>
+  <depend>rcl_interfaces</depend>
   <depend>rosgraph_msgs</depend>
+  <depend>sensor_msgs</depend>
+  <depend>trajectory_msgs</depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <!-- launch/bringup.launch.py -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-pybullet</exec_depend>

@@ -7,7 +7,7 @@ One sim runs in the root namespace (it is "the arm": /joint_states,
 sim_1 ... sim_{N-1} for fan-out evaluation. Ctrl-C (or SIGTERM) stops every process: SIGINT
 first, then SIGTERM, then SIGKILL for whatever is still alive after a grace period, so no
 process outlives the bring-up. The equivalent for a real ROS install is
-launch/bringup.launch.py.
+launch/bringup.launch.py; both start the nodes that bringup_nodes.py describes.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .config import default_config_dir
+from .bringup_nodes import bringup_nodes, ros_arguments
 
 GRACE_PERIOD_S = 5.0
 
@@ -85,54 +85,14 @@ def node_commands(
     planner_overrides: Sequence[str] = (),
     sim_overrides: Sequence[str] = (),
 ) -> list[tuple[str, list[str]]]:
-    """(name, argv) of every node process: the planner, then the sims."""
-    config_dir = default_config_dir()
-    planner_params = planner_params or config_dir / "planner.yaml"
-    sim_params = sim_params or config_dir / "sim.yaml"
-    python = sys.executable
-    if sims > 1 and not any(o.startswith("sim_namespaces:=") for o in planner_overrides):
-        # Measure candidates on every arm, in parallel (fitness: sim fan-out).
-        names = ", ".join(["'/'"] + [f"'sim_{index}'" for index in range(1, sims)])
-        planner_overrides = [*planner_overrides, f"sim_namespaces:=[{names}]"]
-    commands = [
-        (
-            "planner",
-            [
-                python,
-                "-m",
-                "arm_traj_planner.planner_node",
-                "--ros-args",
-                "--params-file",
-                str(planner_params),
-                *_overrides(planner_overrides),
-            ],
+    """(name, argv) of every node process: the planner, then the sims, from the description
+    the launch file also uses (bringup_nodes.py)."""
+    return [
+        (spec.label, [sys.executable, "-m", spec.module, *ros_arguments(spec)])
+        for spec in bringup_nodes(
+            sims, planner_params, sim_params, planner_overrides, sim_overrides
         )
     ]
-    for index in range(sims):
-        namespace = ["-r", f"__ns:=/sim_{index}"] if index else []
-        commands.append(
-            (
-                f"sim_{index}",
-                [
-                    python,
-                    "-m",
-                    "sim_bridge.sim_node",
-                    "--ros-args",
-                    "--params-file",
-                    str(sim_params),
-                    *namespace,
-                    *_overrides(sim_overrides),
-                ],
-            )
-        )
-    return commands
-
-
-def _overrides(assignments: Sequence[str]) -> list[str]:
-    arguments: list[str] = []
-    for assignment in assignments:
-        arguments += ["-p", assignment]
-    return arguments
 
 
 def launch(

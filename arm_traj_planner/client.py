@@ -3,12 +3,22 @@
 It owns a node and a background executor thread, so calls block the caller only (never a
 callback): ``plan(...)`` sends a PlanTrajectory request and waits for the response with a
 timeout; ``wait_for_positions`` waits until /joint_states reach a target.
+
+Every call first waits for its service to be discovered, within the call's timeout: a request
+sent before that is dropped by DDS and the call would wait out its whole timeout
+(:func:`call_service`, also used by the benches). A script that simply ends exits cleanly:
+an atexit hook closes every client still open (stops its executor and joins its spin thread
+before the interpreter tears rclpy down, which otherwise aborts with "terminate called
+without an active exception") and shuts down the context if a client initialised it.
 """
 
 from __future__ import annotations
 
+import atexit
+import contextlib
 import threading
 import time
+import weakref
 from collections.abc import Sequence
 from typing import Any
 
@@ -22,14 +32,60 @@ from sensor_msgs.msg import Imu, JointState
 from .ros_conversions import positions_by_name
 
 JOINT_NAMES = ("joint_x", "joint_y", "joint_z", "joint_q")
+DISCOVERY_POLL_S = 0.01  # rclpy's wait_for_service polls every 0.25 s; a call needs less
+
+_open_clients: weakref.WeakSet[PlannerClient] = weakref.WeakSet()
+_context_initialised_here = False
+
+
+def wait_for_server(client: Any, timeout: float) -> bool:
+    """True once ``client``'s service has been discovered (False after ``timeout`` s)."""
+    deadline = time.monotonic() + timeout
+    while not client.service_is_ready():
+        if time.monotonic() >= deadline or not client.context.ok():
+            return client.service_is_ready()
+        time.sleep(DISCOVERY_POLL_S)
+    return True
+
+
+def call_service(client: Any, request: Any, timeout: float) -> Any:
+    """Call a service and wait for its response, ``timeout`` s in all (discovery included).
+
+    The caller's node must be spun by another thread. Raises TimeoutError, saying whether
+    the service was never found (nothing was sent) or did not answer."""
+    deadline = time.monotonic() + timeout
+    if not wait_for_server(client, timeout):
+        raise TimeoutError(
+            f"service {client.srv_name} not available within {timeout} s (nothing was sent)"
+        )
+    done = threading.Event()
+    future = client.call_async(request)
+    future.add_done_callback(lambda _future: done.set())
+    if not done.wait(max(0.0, deadline - time.monotonic())):
+        client.remove_pending_request(future)
+        raise TimeoutError(f"no response from {client.srv_name} within {timeout} s")
+    return future.result()
+
+
+@atexit.register
+def _close_open_clients() -> None:
+    """At interpreter exit: close what the script left open, then the context we created."""
+    for client in list(_open_clients):
+        client.close()
+    if _context_initialised_here:
+        with contextlib.suppress(Exception):
+            rclpy.try_shutdown()
 
 
 class PlannerClient:
     """Client of ``plan_trajectory`` (and the sim's ``reset``), with its own spin thread."""
 
     def __init__(self, name: str = "planner_client", namespace: str = "") -> None:
+        global _context_initialised_here
         if not rclpy.ok():
             rclpy.init()
+            _context_initialised_here = True
+        self._closed = False
         self.node = Node(name, namespace=namespace) if namespace else Node(name)
         self._client = self.node.create_client(PlanTrajectory, "plan_trajectory")
         self._reset = self.node.create_client(ResetArm, "reset")
@@ -42,8 +98,15 @@ class PlannerClient:
         self.node.create_subscription(Imu, "imu/data", self._on_imu, qos)
         self._executor = SingleThreadedExecutor()
         self._executor.add_node(self.node)
-        self._thread = threading.Thread(target=self._executor.spin, daemon=True)
+        # Daemon, so a script that forgets close() cannot hang at exit; the atexit hook
+        # stops and joins it before rclpy's teardown.
+        self._thread = threading.Thread(target=self._spin, name=f"spin-{name}", daemon=True)
         self._thread.start()
+        _open_clients.add(self)
+
+    def _spin(self) -> None:
+        with contextlib.suppress(Exception):  # a context shut down under it ends the spin
+            self._executor.spin()
 
     def _on_state(self, message: JointState) -> None:
         positions = positions_by_name(message, JOINT_NAMES)
@@ -69,7 +132,7 @@ class PlannerClient:
     def wait_ready(self, timeout: float = 30.0, need_sim: bool = True) -> bool:
         """True once the service is up (and, with need_sim, joint states arrive)."""
         deadline = time.monotonic() + timeout
-        if not self._client.wait_for_service(timeout_sec=timeout):
+        if not wait_for_server(self._client, timeout):
             return False
         while need_sim and self.positions is None:
             if time.monotonic() > deadline:
@@ -92,13 +155,7 @@ class PlannerClient:
         return self._call(self._reset, request, timeout)
 
     def _call(self, client: Any, request: Any, timeout: float) -> Any:
-        done = threading.Event()
-        future = client.call_async(request)
-        future.add_done_callback(lambda _future: done.set())
-        if not done.wait(timeout):
-            client.remove_pending_request(future)
-            raise TimeoutError(f"no response from {client.srv_name} within {timeout} s")
-        return future.result()
+        return call_service(client, request, timeout)
 
     def wait_for_positions(
         self, target: Sequence[float], tolerance: float, timeout: float
@@ -116,8 +173,16 @@ class PlannerClient:
         return None
 
     def close(self) -> None:
-        self._executor.shutdown(timeout_sec=1.0)
-        self.node.destroy_node()
+        """Stop the spin thread and destroy the node; safe to call more than once."""
+        if self._closed:
+            return
+        self._closed = True
+        _open_clients.discard(self)
+        with contextlib.suppress(Exception):
+            self._executor.shutdown(timeout_sec=1.0)
+        self._thread.join(timeout=2.0)
+        with contextlib.suppress(Exception):
+            self.node.destroy_node()
 
     def __enter__(self) -> PlannerClient:
         return self

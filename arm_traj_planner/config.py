@@ -394,12 +394,13 @@ def build_config(values: Mapping[str, Any] | None = None) -> PlannerConfig:
 
 
 def load_yaml_parameters(path: str | Path, node_name: str = "planner") -> dict[str, Any]:
-    """Read the ``<node_name>: ros__parameters:`` block of a ROS 2 YAML parameter file."""
+    """Read the ``<node_name>: ros__parameters:`` block of a ROS 2 YAML parameter file (the key
+    may be the plain name, /name, the /**/name wildcard of config/*.yaml, or /**)."""
     import yaml  # local: only the CLI and benches read YAML; the node gets parameters from rcl
 
     with open(path, encoding="utf-8") as stream:
         document = yaml.safe_load(stream) or {}
-    for key in (node_name, "/" + node_name, "/**"):
+    for key in (node_name, "/" + node_name, "/**/" + node_name, "/**"):
         block = document.get(key)
         if isinstance(block, Mapping) and isinstance(block.get("ros__parameters"), Mapping):
             return dict(block["ros__parameters"])

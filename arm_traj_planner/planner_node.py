@@ -38,6 +38,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from . import config as cfg
 from . import ros_conversions as conv
+from . import ros_graph
 from .planner import Infeasible, PlanningError, PlanRequest, ResultCode, plan
 from .sim_evaluator import DrainedSubscriptions, SimEvaluator
 
@@ -56,6 +57,10 @@ RELIABLE = QoSProfile(
     reliability=QoSReliabilityPolicy.RELIABLE,
     durability=QoSDurabilityPolicy.VOLATILE,
 )
+# The graph is checked for a second planner or doubled arms this often during start-up
+# (discovery takes a moment), then only when a sim plan fails.
+GRAPH_CHECK_PERIOD_S = 2.0
+GRAPH_CHECKS_AT_START = 5
 
 
 def descriptor(spec: cfg.ParameterSpec) -> ParameterDescriptor:
@@ -125,6 +130,9 @@ class PlannerNode(Node):
             qos_profile=SERVICE_QOS,
             callback_group=self._service_group,
         )
+        self._graph_reported: set[str] = set()
+        self._graph_checks = 0
+        self._graph_timer = self.create_timer(GRAPH_CHECK_PERIOD_S, self._check_graph)
         self.get_logger().info(
             f"serving {self.resolve_service_name('plan_trajectory')}; default optimizer "
             f"'{self._config.optimizer}', profile '{self._config.profile}', "
@@ -174,6 +182,20 @@ class PlannerNode(Node):
         self._config = new_config
         return SetParametersResult(successful=True)
 
+    # -- the ROS graph: a second planner, doubled arms ------------------------------------------
+    def _graph_conflicts(self) -> list[str]:
+        return ros_graph.conflicts(self, self._config.sim_namespaces)
+
+    def _check_graph(self) -> None:
+        """Start-up check (timer): log each conflict once."""
+        self._graph_checks += 1
+        if self._graph_checks >= GRAPH_CHECKS_AT_START:
+            self._graph_timer.cancel()
+        for problem in self._graph_conflicts():
+            if problem not in self._graph_reported:
+                self._graph_reported.add(problem)
+                self.get_logger().warning(problem)
+
     # -- callbacks ----------------------------------------------------------------------------
     def _on_joint_state(self, message: JointState) -> None:
         positions = conv.positions_by_name(message, self._config.joint_names)
@@ -208,8 +230,12 @@ class PlannerNode(Node):
                 f"{1000 * result.planning_time:.1f} ms{', executing' if request.execute else ''}"
             )
         except PlanningError as error:
-            conv.fill_error(response, error.code, error.message, time.perf_counter() - began)
-            self.get_logger().warning(f"request refused ({error.code.name}): {error.message}")
+            message = error.message
+            if error.code == ResultCode.SIMULATOR_UNAVAILABLE:
+                # Often not the arm's fault: name whoever else is in this domain.
+                message = "; ".join([message, *self._graph_conflicts()])
+            conv.fill_error(response, error.code, message, time.perf_counter() - began)
+            self.get_logger().warning(f"request refused ({error.code.name}): {message}")
         except Exception as error:
             conv.fill_error(
                 response,

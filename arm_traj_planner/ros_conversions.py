@@ -80,6 +80,11 @@ def trajectory_from_msg(
     )
 
 
+def trajectory_efforts_from_msg(message: JointTrajectory) -> list[list[float]]:
+    """Each point's effort values (JTC rejects them without an effort command interface)."""
+    return [list(point.effort) for point in message.points]
+
+
 def request_from_msg(request: Any, latest_positions: Sequence[float] | None) -> PlanRequest:
     """A core PlanRequest from a PlanTrajectory request; empty start = the arm's latest state."""
     start = list(request.start)

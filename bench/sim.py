@@ -40,6 +40,7 @@ from trajectory_msgs.msg import JointTrajectory
 from arm_traj_planner import config as cfg
 from arm_traj_planner import ros_conversions as conv
 from arm_traj_planner.bringup import Bringup, launch, node_commands
+from arm_traj_planner.client import call_service
 from arm_traj_planner.planner import PlanRequest, ResultCode, plan
 from arm_traj_planner.sim_evaluator import DrainedSubscriptions, SimEvaluator
 from arm_traj_planner.trajectory import sample
@@ -106,13 +107,8 @@ def node_trial_figures(node: Any, rate_hz: float, trajectory: Any) -> tuple[floa
 
 
 def call(client: Any, timeout: float = 300.0, **fields: Any) -> Any:
-    request = PlanTrajectory.Request(start=START, goal=GOAL, **fields)
-    done = threading.Event()
-    future = client.call_async(request)
-    future.add_done_callback(lambda _f: done.set())
-    if not done.wait(timeout):
-        raise TimeoutError("plan_trajectory did not answer")
-    return future.result()
+    """One request, sent once the service is discovered (else DDS may drop it)."""
+    return call_service(client, PlanTrajectory.Request(start=START, goal=GOAL, **fields), timeout)
 
 
 def evaluations_per_second(node: Any, sims: int) -> tuple[float, float, int]:
@@ -187,7 +183,8 @@ def main() -> int:
     node = rclpy.create_node("bench_sim")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    threading.Thread(target=executor.spin, daemon=True).start()
+    spin = threading.Thread(target=executor.spin, daemon=True)
+    spin.start()
     trajectory = default_trajectory()
     print(f"machine: {os.cpu_count()} CPUs; logs in {LOGS}")
     print("\n# Real-time factor: one trial of the default move (3 s + 1 s settle), payload on")
@@ -219,7 +216,10 @@ def main() -> int:
             f"measured {rate:4.0f} Hz {np.array2string(measurement.peak_acceleration, precision=4)}"
             f"  ratio {np.array2string(ratio, precision=3)}"
         )
+    # Stop and join the spin thread before rclpy goes away: a thread still spinning at
+    # interpreter exit aborts the process ("terminate called without an active exception").
     executor.shutdown()
+    spin.join(timeout=5.0)
     node.destroy_node()
     rclpy.shutdown()
     return 0

@@ -1,7 +1,7 @@
 # Parameters of the planner node (node name: planner). Every one is declared with a range by
 # arm_traj_planner/config.py; an out-of-range value is refused at start-up and at runtime.
 # Units: m, rad, s. Joint order: X, Y, Z (prismatic), Q (revolute).
-planner:
+/**/planner:  # the planner in any namespace
   ros__parameters:
     joint_names: [joint_x, joint_y, joint_z, joint_q]
     position_min: [0.0, 0.0, 0.0, -3.141592653589793]

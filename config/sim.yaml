@@ -1,5 +1,5 @@
 # Parameters of the simulated arm node (node name: sim). Units: m, rad, s, kg, Hz.
-sim:
+/**/sim:  # every arm, in any namespace (sim_1/sim too), not only /sim
   ros__parameters:
     joint_names: [joint_x, joint_y, joint_z, joint_q]
     position_min: [0.0, 0.0, 0.0, -3.141592653589793]
@@ -15,6 +15,7 @@ sim:
     trial_payload_rate_hz: 60.0
     reset_settle_time: 0.25        # s of sim time a reset holds the arm so the servo settles
     imu_frame_id: tool_imu
+    interpolate_from_desired_state: false  # JTC's default: a new trajectory starts from the measured state
     tool_offset: 0.05              # m from the Q axis to the tool point (and its IMU)
     payload_mass: 0.05             # kg of liquid on the spring-damper; 0 = no payload
     payload_frequency_hz: 4.0      # natural frequency of the slosh mode

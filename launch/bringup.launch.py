@@ -2,9 +2,11 @@
 
     ros2 launch arm_traj_planner bringup.launch.py sims:=1
 
-The same as ``python -m arm_traj_planner.bringup`` (which is what runs here, where launch is
-not available): the planner with config/planner.yaml, sim_0 in the root namespace and
-sim_1 ... sim_{N-1} in their own namespaces, with config/sim.yaml.
+The same nodes as ``python -m arm_traj_planner.bringup`` (which is what runs here, where launch
+is not available): both are built from arm_traj_planner.bringup_nodes, so names, namespaces,
+parameter files and overrides (the planner's sim_namespaces with sims:=N > 1) are the same.
+test/test_bringup_nodes.py loads this file with stand-ins for launch and launch_ros and
+compares the Node(...) arguments with bringup's command lines.
 """
 
 import os
@@ -15,33 +17,29 @@ from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+from arm_traj_planner.bringup_nodes import PACKAGE, bringup_nodes
+
 
 def _nodes(context, *args, **kwargs):
-    share = get_package_share_directory("arm_traj_planner")
-    planner_params = LaunchConfiguration("planner_params").perform(context) or os.path.join(
-        share, "config", "planner.yaml"
+    config_dir = os.path.join(get_package_share_directory(PACKAGE), "config")
+    specs = bringup_nodes(
+        sims=int(LaunchConfiguration("sims").perform(context)),
+        planner_params=LaunchConfiguration("planner_params").perform(context) or None,
+        sim_params=LaunchConfiguration("sim_params").perform(context) or None,
+        config_dir=config_dir,
     )
-    sim_params = LaunchConfiguration("sim_params").perform(context) or os.path.join(
-        share, "config", "sim.yaml"
-    )
-    sims = int(LaunchConfiguration("sims").perform(context))
-    nodes = [
-        Node(
-            package="arm_traj_planner",
-            executable="planner_node",
-            name="planner",
-            parameters=[planner_params],
-            output="screen",
-        )
-    ]
-    for index in range(sims):
+    nodes = []
+    for spec in specs:
+        parameters = [spec.params_file]
+        if spec.overrides:
+            parameters.append(spec.override_values())
         nodes.append(
             Node(
-                package="arm_traj_planner",
-                executable="sim_node",
-                name="sim",
-                namespace=f"sim_{index}" if index else "",
-                parameters=[sim_params],
+                package=PACKAGE,
+                executable=spec.executable,
+                name=spec.name,
+                namespace=spec.namespace,
+                parameters=parameters,
                 output="screen",
             )
         )

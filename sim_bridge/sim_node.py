@@ -49,9 +49,10 @@ from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_traj_planner import ros_conversions as conv
+from arm_traj_planner import ros_graph
 
 from .gantry_sim import GantrySim, SimConfig
-from .trajectory_follower import TrajectoryFollower, TrajectoryRejected, validate
+from .trajectory_follower import TrajectoryFollower, TrajectoryRejected, start_state, validate
 
 TRAJECTORY_TOPIC = "joint_trajectory_controller/joint_trajectory"
 RELIABLE = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
@@ -89,28 +90,41 @@ SCALAR_PARAMETERS: dict[str, tuple[float, float, float, str]] = {
     ),
 }
 
+OTHER_PARAMETERS: list[tuple[str, Any, str]] = [
+    # name, default, description
+    ("joint_names", ["joint_x", "joint_y", "joint_z", "joint_q"], "Joint names X, Y, Z, Q."),
+    ("position_min", [0.0, 0.0, 0.0, -np.pi], "Lower position limits (m, m, m, rad)."),
+    ("position_max", [0.6, 0.6, 0.3, np.pi], "Upper position limits (m, m, m, rad)."),
+    ("initial_positions", [0.1, 0.1, 0.05, 0.0], "Joint positions at start-up (m, rad)."),
+    ("publish_clock", False, "Publish /clock (sim time) for use_sim_time nodes."),
+    ("imu_frame_id", "tool_imu", "frame_id of imu/data."),
+    (
+        "interpolate_from_desired_state",
+        False,
+        "JTC's parameter, with its default: a new trajectory starts from the measured state "
+        "(false) or from the reference being followed (true).",
+    ),
+]
+
 
 class SimNode(Node):
     """ROS 2 adapter around :class:`sim_bridge.gantry_sim.GantrySim`."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("sim", **kwargs)
-        self.declare_parameter(
-            "joint_names",
-            ["joint_x", "joint_y", "joint_z", "joint_q"],
-            ParameterDescriptor(description="Joint names X, Y, Z, Q."),
-        )
-        self.declare_parameter("position_min", [0.0, 0.0, 0.0, -np.pi])
-        self.declare_parameter("position_max", [0.6, 0.6, 0.3, np.pi])
-        self.declare_parameter("initial_positions", [0.1, 0.1, 0.05, 0.0])
-        self.declare_parameter("publish_clock", False)
-        self.declare_parameter("imu_frame_id", "tool_imu")
+        # Every parameter is read once, here: read_only, so `ros2 param set` is refused
+        # ("parameter is read-only") instead of reporting a success that changes nothing.
+        for name, default, text in OTHER_PARAMETERS:
+            self.declare_parameter(
+                name, default, ParameterDescriptor(description=text, read_only=True)
+            )
         for name, (default, low, high, text) in SCALAR_PARAMETERS.items():
             self.declare_parameter(
                 name,
                 default,
                 ParameterDescriptor(
                     description=text,
+                    read_only=True,
                     floating_point_range=[
                         FloatingPointRange(from_value=low, to_value=high, step=0.0)
                     ],
@@ -124,6 +138,7 @@ class SimNode(Node):
             raise ValueError("joint_names, position_min and position_max need 4 values each")
         self.publish_clock = bool(value("publish_clock"))
         self.imu_frame_id = str(value("imu_frame_id"))
+        self.interpolate_from_desired_state = bool(value("interpolate_from_desired_state"))
         self.real_time_factor = float(value("real_time_factor"))
         self.reset_settle_time = float(value("reset_settle_time"))
         self.sim_config = SimConfig(
@@ -182,6 +197,12 @@ class SimNode(Node):
         )
         self.create_service(ResetArm, "reset", self._on_reset, callback_group=group)
 
+        # Another arm publishing this arm's topics (a second bring-up in this ROS domain)
+        # spoils every trial: say so while starting up, when discovery has had a moment.
+        self._graph_checks = 0
+        self._graph_reported: set[str] = set()
+        self._graph_timer = self.create_timer(2.0, self._check_graph)
+
         self._running = True
         self._physics = threading.Thread(target=self._physics_loop, name="physics", daemon=True)
         self._physics.start()
@@ -204,6 +225,15 @@ class SimNode(Node):
             return self._hold
         return self._follower.reference(now)
 
+    def _check_graph(self) -> None:
+        self._graph_checks += 1
+        if self._graph_checks >= 5:
+            self._graph_timer.cancel()
+        for problem in ros_graph.conflicts(self, [""], planner=False):
+            if problem not in self._graph_reported:
+                self._graph_reported.add(problem)
+                self.get_logger().warning(problem)
+
     # -- callbacks ----------------------------------------------------------------------------
     def _on_trajectory(self, message: JointTrajectory) -> None:
         try:
@@ -217,6 +247,7 @@ class SimNode(Node):
                 accelerations,
                 self.position_min,
                 self.position_max,
+                efforts=conv.trajectory_efforts_from_msg(message),
             )
             with self._lock:
                 now = self.sim_time()
@@ -227,8 +258,13 @@ class SimNode(Node):
                     if start + points.times[-1] < now:
                         raise TrajectoryRejected("the trajectory ends in the past (header.stamp)")
                 trial = self._frozen
-                initial = self._current_reference(now)
-                self._follower = TrajectoryFollower(points, start, initial)
+                measured = self.sim.state
+                initial = start_state(
+                    (measured.positions, measured.velocities),
+                    self._current_reference(now),
+                    self.interpolate_from_desired_state,
+                )
+                self._follower = TrajectoryFollower(points, start, initial, initial_time=now)
                 if self._frozen:  # a trial: run it unpaced, then freeze once it has settled
                     self._trial_end = self._follower.end_time + self._trial_settle
                     self._trial_steps = 0
