@@ -18,6 +18,8 @@ from typing import Any
 import pytest
 import yaml
 
+from arm_traj_planner.planner import ResultCode
+
 pytestmark = pytest.mark.ros
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -122,7 +124,7 @@ def test_a_client_created_and_called_at_once_gets_its_answer(arms):
     for attempt in range(3):  # each a fresh client whose first act is the call
         with PlannerClient(f"fresh_client_{os.getpid()}_{attempt}") as fresh:
             response = fresh.plan(timeout=30.0, start=START, goal=GOAL, optimizer="none")
-            assert response.error_code == 0, response.message
+            assert response.error_code == ResultCode.SUCCESS, response.message
             assert response.duration == pytest.approx(MAX_DURATION_S)
 
 
@@ -140,10 +142,11 @@ SCRIPTS = {
     """,
     "plans, then ends": """
         from arm_traj_planner.client import PlannerClient
+        from arm_traj_planner.planner import ResultCode
         client = PlannerClient("exit_probe_plan")
         response = client.plan(timeout=30.0, start=[0.1, 0.1, 0.05, 0.0],
                                goal=[0.4, 0.3, 0.15, 1.5708], optimizer="none")
-        assert response.error_code == 0, response.message
+        assert response.error_code == ResultCode.SUCCESS, response.message
     """,
     "closes, then ends": """
         import rclpy
