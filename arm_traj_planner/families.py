@@ -70,7 +70,32 @@ U_CRUISE_BOUNDS = (0.0, 1.0 - 1e-3)
 JERK_SHARE_BOUNDS = (0.0, 1.0)
 
 PARAMETERS_PER_AXIS = {"scurve": 3, "trapezoid": 2, "cycloidal": 2}
-MIN_DURATION = 1e-3  # s: the shortest trajectory planned (for moves that do not move)
+# s: the shortest move planned, whatever its size and budget. A trajectory needs a duration
+# > 0 to be sampled and sent; a move that does not move, or one so small (under about 6e-10 m
+# with the default jerk limits) that its limits would allow less, takes 1 ms. One rule for the
+# time-optimal answer and for INFEASIBLE: the shortest duration reported is the one planned.
+MIN_DURATION = 1e-3
+
+
+def planned_shortest(limits_shortest: float) -> float:
+    """The shortest duration the planner plans for a move (s): what its limits allow, but at
+    least MIN_DURATION."""
+    return max(limits_shortest, MIN_DURATION)
+
+
+def too_short_message(max_duration: float, shortest: float, what: str) -> str:
+    """INFEASIBLE's message: the budget, the shortest duration and why it is that long."""
+    why = (
+        f" (the planner's minimum duration, {MIN_DURATION * 1e3:g} ms; the limits alone "
+        "would allow less)"
+        if shortest <= MIN_DURATION
+        else ""
+    )
+    return (
+        f"max_duration {max_duration:.6g} s is too short for the limits: the shortest feasible "
+        f"duration of this {what} is {shortest:.6g} s{why}"
+    )
+
 
 # Objectives that are a monotone combination (max plus a small mean) of per-axis terms, each
 # depending only on that axis's own variables at a fixed duration.
@@ -80,7 +105,7 @@ SEPARABLE_OBJECTIVES = ("peak_accel_normalized", "peak_accel", "peak_jerk")
 ANALYTIC_OBJECTIVES = {
     "scurve": ("peak_accel_normalized", "peak_accel", "peak_jerk", "duration"),
     "trapezoid": ("peak_accel_normalized", "peak_accel", "duration"),
-    "cycloidal": ("peak_accel_normalized", "peak_accel", "peak_jerk"),
+    "cycloidal": ("peak_accel_normalized", "peak_accel", "peak_jerk", "duration"),
 }
 
 
@@ -163,15 +188,13 @@ class JointMoveFamily:
             shortest_duration(float(q0), float(q1), limits, self.profile)
             for q0, q1, limits in zip(self.start, self.goal, self.axis_limits, strict=True)
         )
-        # A move where no axis moves could take no time at all, but a trajectory needs a
-        # duration > 0 to be sampled and sent.
-        shortest = max(shortest, min(MIN_DURATION, self.max_duration))
+        # Not min(MIN_DURATION, max_duration): the shortest duration must not depend on the
+        # budget, or a tiny move takes 1 ms with a 3 s budget while INFEASIBLE reports less.
+        shortest = planned_shortest(shortest)
         object.__setattr__(self, "shortest", shortest)
         if shortest > self.max_duration * (1.0 + 1e-9):
             raise InfeasibleError(
-                f"max_duration {self.max_duration:.6g} s is too short for the limits: the "
-                f"shortest feasible duration of this {self.profile} move is {shortest:.6g} s",
-                shortest,
+                too_short_message(self.max_duration, shortest, f"{self.profile} move"), shortest
             )
 
     # -- the decision space -------------------------------------------------------------------
@@ -445,7 +468,8 @@ class JointMoveFamily:
           the largest one too.
         - peak_jerk: scurve 32D/T^3 per axis, the symmetric 4-segment profile; cycloidal the
           same shape as for peak |a|, which is also its family's least peak |j|.
-        - duration: every axis synchronised at the shortest feasible duration.
+        - duration: every axis synchronised at the shortest feasible duration (cycloidal: each
+          axis's least-peak shape above at that duration).
         Returns None when the closed-form profile of some axis breaks another limit.
         """
         if objective not in ANALYTIC_OBJECTIVES[self.profile]:

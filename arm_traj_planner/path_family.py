@@ -35,6 +35,8 @@ from .families import (
     BASELINE_CRUISE_SHARE,
     BASELINE_JERK_SHARE,
     DEFAULT_WEIGHTS,
+    planned_shortest,
+    too_short_message,
 )
 from .kinematics import GantryKinematics
 from .objectives import Evaluator, FitnessFunction, Limits, Weights, trajectory_fitness_function
@@ -132,16 +134,13 @@ class PathMoveFamily:
         object.__setattr__(self, "_offsets", np.concatenate([[0], np.cumsum(sizes)]).astype(int))
         shortest_each = np.array([planner.shortest_duration() for planner in planners])
         total = float(shortest_each.sum())
+        shortest = planned_shortest(total)  # at least MIN_DURATION, as joint moves
         object.__setattr__(self, "planners", planners)
-        object.__setattr__(self, "shortest", total)
+        object.__setattr__(self, "shortest", shortest)
         shares = shortest_each / total if total > 0 else np.full(len(planners), 1 / len(planners))
         object.__setattr__(self, "_shares", shares)
-        if total > self.max_duration * (1.0 + 1e-9):
-            raise InfeasibleError(
-                f"max_duration {self.max_duration:.6g} s is too short for the limits: the "
-                f"shortest feasible duration of this path is {total:.6g} s",
-                total,
-            )
+        if shortest > self.max_duration * (1.0 + 1e-9):
+            raise InfeasibleError(too_short_message(self.max_duration, shortest, "path"), shortest)
 
     @property
     def dimension(self) -> int:
