@@ -269,6 +269,15 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         high=500.0,
     ),
     ParameterSpec(
+        "sim_search_radius",
+        0.05,
+        "fitness 'sim' searches a box of this half-width (a fraction of each decision "
+        "variable's range) around its best seed; 1 = the whole box. Measured trials are few, "
+        "and the residual's minima are narrow valleys a swarm over the whole box misses.",
+        low=0.001,
+        high=1.0,
+    ),
+    ParameterSpec(
         "payload_frequency_hz",
         4.0,
         "Natural frequency of the payload's slosh mode (Hz) for objective "
@@ -349,6 +358,7 @@ class PlannerConfig:
     sim_timeout: float = 5.0
     sim_settle_time: float = 1.0
     sim_filter_cutoff_hz: float = 20.0
+    sim_search_radius: float = 0.05
     payload_frequency_hz: float = 4.0
     payload_damping_ratio: float = 0.02
     payload_frequency_band: float = 0.1

@@ -639,6 +639,12 @@ def _optimize(
         return cancelled
 
     budget = (config.optimizer_particles, config.optimizer_iterations)
+    bounds = family.bounds
+    extra_evaluations = 0
+    if resolved.fitness == "sim" and config.sim_search_radius < 1.0 and seeds:
+        bounds, seeds, extra_evaluations = _around_best_seed(
+            fitness_of, bounds, seeds, baseline_x, baseline_fitness, config.sim_search_radius
+        )
     x0 = np.array(seeds) if seeds else None
     if (
         config.optimizer_separable
@@ -661,7 +667,7 @@ def _optimize(
     else:
         result = minimize(
             fitness_of,
-            family.bounds,
+            bounds,
             method=resolved.optimizer,
             rng=rng,
             budget=budget,
@@ -677,7 +683,39 @@ def _optimize(
         # Only reachable without the baseline seed: never emit a limit-breaking trajectory.
         best_x, best_fitness = baseline_x, baseline_fitness
         message = "the optimiser found no candidate within the limits; returned the baseline"
-    return best_x, best_fitness, tuple(float(v) for v in result.history), result.nfev, message
+    history = tuple(float(v) for v in result.history)
+    return best_x, best_fitness, history, result.nfev + extra_evaluations, message
+
+
+def _around_best_seed(
+    fitness_of: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    bounds: NDArray[np.float64],
+    seeds: list[NDArray[np.float64]],
+    baseline_x: NDArray[np.float64],
+    baseline_fitness: float,
+    radius: float,
+) -> tuple[NDArray[np.float64], list[NDArray[np.float64]], int]:
+    """``fitness: sim``'s search box: ``radius`` x each variable's range either side of the
+    best seed (the baseline's fitness is known; the others are measured here), clipped to
+    ``bounds``; that seed is the swarm's only seed. Returns (box, [seed], trials run).
+
+    Why: on the default move, 60 random candidates of the whole box measured at best 13x the
+    baseline's residual, while RTPPSO 7x9 in a +-5 % box around it improved on it for each of
+    4 seeds tried (README; test_sim_residual.py)."""
+    others = [seed for seed in seeds if not np.array_equal(seed, baseline_x)]
+    values = [float(v) for v in fitness_of(np.array(others))] if others else []
+    candidates = [*zip(values, others, strict=True)]
+    if any(np.array_equal(seed, baseline_x) for seed in seeds):
+        candidates.append((baseline_fitness, baseline_x))
+    _, centre = min(candidates, key=lambda pair: pair[0])
+    half_width = radius * (bounds[:, 1] - bounds[:, 0])
+    box = np.column_stack(
+        [
+            np.maximum(bounds[:, 0], centre - half_width),
+            np.minimum(bounds[:, 1], centre + half_width),
+        ]
+    )
+    return box, [centre], len(others)
 
 
 __all__ = [
