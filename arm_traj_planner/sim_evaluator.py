@@ -39,13 +39,13 @@ from arm_traj_interfaces.srv import ResetArm
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from . import ros_conversions as conv
+from .drained_subscriptions import DrainedSubscriptions
 from .measurement import Recording, measure
 from .objectives import Measurement
 from .planner import SimulatorUnavailable
@@ -54,7 +54,6 @@ from .trajectory import sample
 SENSOR_QOS = QoSProfile(depth=2000, reliability=QoSReliabilityPolicy.RELIABLE)
 RELIABLE = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
 TRAJECTORY_TOPIC = "joint_trajectory_controller/joint_trajectory"
-DRAIN_WAKE_NS = 100_000_000  # the drain thread re-checks for close() at least this often
 STAMP_TOLERANCE_S = 1e-6  # stamps are rounded to the ns; this is the trial end's slack
 MAX_SAMPLE_GAP = 1.6  # an IMU gap this many nominal intervals long means samples were lost
 TRIAL_ATTEMPTS = 2  # a trial that lost samples is run once more before giving up
@@ -92,74 +91,6 @@ class SamplesLost(Exception):
 
 def _stamp_ns(stamp: Any) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
-
-
-class DrainedSubscriptions:
-    """Subscriptions on a node of their own, served by one thread that drains them.
-
-    The node is in no executor: the thread waits on the subscriptions (and a guard condition
-    for close) with one rcl wait set, the pattern of rclpy.wait_for_message, and calls each
-    handler for every queued message per wake-up. ~15 us per message where rclpy's executors
-    spend 130-300 us of Python per callback. Handlers run in that thread and must be quick.
-
-    ``parent`` gives the context and the namespace; ``topics`` is (type, name, qos, handler).
-    """
-
-    def __init__(
-        self,
-        parent: Node,
-        name: str,
-        topics: Sequence[tuple[Any, str, QoSProfile, Callable[[Any], None]]],
-    ) -> None:
-        self.node = Node(
-            name,
-            namespace=parent.get_namespace(),
-            context=parent.context,
-            use_global_arguments=False,  # the parent's -r/-p arguments are not for this node
-            start_parameter_services=False,
-        )
-        noop: Callable[[Any], None] = lambda _message: None  # noqa: E731 (taken by the drain)
-        self._subscriptions = [
-            (self.node.create_subscription(message_type, topic, noop, qos), handler)
-            for message_type, topic, qos, handler in topics
-        ]
-        self._wake = self.node.create_guard_condition(lambda: None)
-        self._closing = False
-        self._thread = threading.Thread(target=self._drain, name=f"drain-{name}", daemon=True)
-        self._thread.start()
-
-    def _drain(self) -> None:
-        context = self.node.context
-        subscriptions = self._subscriptions
-        try:
-            with contextlib.ExitStack() as held:
-                for subscription, _ in subscriptions:
-                    held.enter_context(subscription.handle)
-                held.enter_context(self._wake.handle)
-                held.enter_context(context.handle)  # type: ignore[arg-type]
-                wait_set = _rclpy.WaitSet(len(subscriptions), 1, 0, 0, 0, 0, context.handle)
-                while not self._closing and context.ok():
-                    wait_set.clear_entities()
-                    for subscription, _ in subscriptions:
-                        wait_set.add_subscription(subscription.handle)
-                    wait_set.add_guard_condition(self._wake.handle)
-                    wait_set.wait(DRAIN_WAKE_NS)
-                    for subscription, handle_message in subscriptions:
-                        take = subscription.handle.take_message
-                        message_type = subscription.msg_type
-                        while (taken := take(message_type, False)) is not None:
-                            handle_message(taken[0])
-        except Exception:  # the context or the node went away while closing
-            if not self._closing:
-                raise
-
-    def close(self) -> None:
-        self._closing = True
-        with contextlib.suppress(Exception):
-            self._wake.trigger()
-        self._thread.join(timeout=1.0)
-        with contextlib.suppress(Exception):
-            self.node.destroy_node()
 
 
 class SimChannel:
