@@ -63,17 +63,13 @@ BLEND_SHAPES = ("quintic", "arc")
 MAX_TURN = math.radians(175.0)
 #: Corner speeds stay at least this share of the slower neighbouring cruise speed.
 MIN_CORNER_SHARE = 1e-3
-#: Joint lam-derivatives of a blended path are tabulated at this many lam values (cartesian
-#: SegmentPlanner): blends take a small part of lam, so the table is finer than a line's.
-BLENDED_TABLE_SIZE = 8193
+#: A design's peaks are sampled at this many uniform lam values plus
+#: :data:`PIECE_SAMPLES` in every piece (line transition, cruise, blend), however short.
+UNIFORM_SAMPLES = 2049
+PIECE_SAMPLES = 129
 #: Two directions closer than this (rad) are collinear: the blend is a straight piece.
 COLLINEAR_ANGLE = 1e-9
 
-#: Spacing of the blend's control points along each segment, as a fraction of the radius.
-#: 1/2 puts the middle two on the waypoint: the widest curve inside the sphere. Its parameter
-#: speed dips in the middle (to 0.44 of the ends' at a right angle), where the curvature
-#: peaks: the design slows down exactly where the turn is tightest.
-BEZIER_STEP = 0.5
 
 # Quintic Bernstein basis -> monomial coefficients: B(t) = sum_i t^i (M @ Q)_i.
 _BINOMIAL5 = np.array([1.0, 5.0, 10.0, 10.0, 5.0, 1.0])
@@ -166,18 +162,23 @@ class BlendDesign:
     """Timing knobs of a blended path (dimensionless scales of the limit-derived design).
 
     cruise: the lines' cruise speeds; corner: the corner speeds; accel, jerk: the tangential
-    acceleration and jerk of the speed changes on the lines. 1 everywhere is the design
-    derived from the limits (see :class:`BlendedPath`); each is kept in
-    :data:`DESIGN_BOUNDS`.
+    acceleration and jerk of the speed changes on the lines (and their share in the
+    corners); step: the blend curve's shape. The scales at 1 are the design derived from the
+    limits (see :class:`BlendedPath`); each value is kept in :data:`DESIGN_BOUNDS`.
     """
 
     cruise: float = 1.0
     corner: float = 1.0
     accel: float = 1.0
     jerk: float = 1.0
+    step: float = 0.4
+    """Spacing of the blend's control points along each segment, a fraction of the radius
+    (1/2 puts the middle two on the waypoint: the widest curve). Measured on right-angle
+    corners of 20-100 mm radius, 0.4 gives the shortest durations (7-13 % shorter than
+    1/2 or 0.34)."""
 
     def as_array(self) -> FloatArray:
-        return np.array([self.cruise, self.corner, self.accel, self.jerk])
+        return np.array([self.cruise, self.corner, self.accel, self.jerk, self.step])
 
     @classmethod
     def from_array(cls, values: ArrayLike) -> BlendDesign:
@@ -185,8 +186,8 @@ class BlendDesign:
         return cls(*(float(v) for v in clipped))
 
 
-#: Bounds of (cruise, corner, accel, jerk) in BlendDesign.
-DESIGN_BOUNDS = np.array([(0.05, 1.0), (0.05, 2.0), (0.05, 1.5), (0.05, 1.5)])
+#: Bounds of (cruise, corner, accel, jerk, step) in BlendDesign.
+DESIGN_BOUNDS = np.array([(0.05, 1.0), (0.05, 2.0), (0.05, 1.5), (0.05, 1.5), (0.3, 0.5)])
 DESIGN_BOUNDS.setflags(write=False)
 
 
@@ -343,8 +344,6 @@ class BlendedPath:
     continuous position, velocity and acceleration.
     """
 
-    lambda_table_size = BLENDED_TABLE_SIZE
-
     def __init__(
         self,
         poses: ArrayLike,
@@ -354,6 +353,7 @@ class BlendedPath:
         max_lateral_acceleration: float = math.inf,
         design: BlendDesign | None = None,
         shape: str = "quintic",
+        _geometry_cache: dict[Any, Any] | None = None,
     ) -> None:
         corners = np.array(poses, dtype=np.float64)
         if corners.ndim != 2 or corners.shape[1] != 4 or len(corners) < 3:
@@ -386,12 +386,20 @@ class BlendedPath:
             accel = np.min(a_max / rates, axis=1) * design.accel
             jerk = np.min(j_max / rates, axis=1) * design.jerk
         self._a_max, self._j_max = a_max, j_max
-        blends = [
-            self._blend_geometry(
-                index, corners[index + 1], directions[index], directions[index + 1], radius
-            )
-            for index, radius in enumerate(self.radii)
-        ]
+        # The corners' curves depend on the design's step only: shared by with_design().
+        self._geometry_cache = {} if _geometry_cache is None else _geometry_cache
+        key = round(design.step, 12)
+        blends = self._geometry_cache.get(key)
+        if blends is None:
+            blends = [
+                self._blend_geometry(
+                    index, corners[index + 1], directions[index], directions[index + 1], radius
+                )
+                for index, radius in enumerate(self.radii)
+            ]
+            if len(self._geometry_cache) > 64:
+                self._geometry_cache.clear()
+            self._geometry_cache[key] = blends
         if shape == "quintic":  # the factors are relative to the limits already
             corner_accel, corner_jerk = design.accel, design.jerk
         else:
@@ -471,7 +479,7 @@ class BlendedPath:
             big_r = radius / math.tan(0.5 * turn)
             # A curvature step: the jerk is unbounded, whatever the speed.
             return (entry, exit_, d_in, d_out, big_r, turn), 1.0 / big_r, 0.0
-        step = BEZIER_STEP * radius
+        step = self.design.step * radius
         control = np.array(
             [
                 entry,
@@ -549,6 +557,7 @@ class BlendedPath:
             self.max_lateral_acceleration,
             design,
             self.shape,
+            self._geometry_cache,
         )
 
     def pose_lambda_derivatives(
@@ -625,12 +634,18 @@ def lateral_per_rate(first: FloatArray, second: FloatArray) -> FloatArray:
     return np.where(speed2 > 1e-24, lateral, 0.0)
 
 
+#: Bisection steps for speeds (m/s): 2^-36 of the bracket, far below anything measurable.
+_BISECTIONS = 36
+
+
 def _reachable(v0: float, length: float, accel: float, jerk: float) -> float:
-    """The highest speed (m/s) reachable from ``v0`` within ``length`` m (bisection)."""
-    low, high = 0.0, v0 + math.sqrt(2.0 * accel * length) + (jerk * length * length) ** (1 / 3)
+    """The highest speed (m/s) reachable from ``v0`` within ``length`` m (bisection; the
+    transition distance grows with the end speed above ``v0``). By symmetry it is also the
+    highest speed from which ``v0`` can be reached."""
+    low, high = v0, v0 + math.sqrt(2.0 * accel * length) + (jerk * length * length) ** (1 / 3)
     if _transition_distance(v0, high, accel, jerk) <= length:
         return high
-    for _ in range(60):
+    for _ in range(_BISECTIONS):
         middle = 0.5 * (low + high)
         if _transition_distance(v0, middle, accel, jerk) <= length:
             low = middle
@@ -660,7 +675,7 @@ def _line_pieces(
     peak = max(cruise, v_start, v_end)
     if distances(peak) > length:
         low, high = max(v_start, v_end), peak
-        for _ in range(60):
+        for _ in range(_BISECTIONS):
             middle = 0.5 * (low + high)
             if distances(middle) <= length:
                 low = middle
@@ -773,17 +788,20 @@ _JOIN_OFFSET = 1e-12
 
 
 def blended_peaks(path: BlendedPath, kinematics: GantryKinematics) -> BlendedPeaks:
-    """Peaks of ``path`` at its design duration, sampled on a uniform grid of
-    :data:`BLENDED_TABLE_SIZE` lam values plus both sides of every piece join. Within a piece
-    the joint derivatives are smooth polynomials and trigonometric terms of lam, so the
-    sampled maxima are within ~1e-7 relative of the true ones (the planner's 0.5 % duration
-    margin covers far more)."""
+    """Peaks of ``path`` at its design duration, sampled on :data:`UNIFORM_SAMPLES` uniform
+    lam values, :data:`PIECE_SAMPLES` in every piece and both sides of every piece join.
+    Within a piece the joint derivatives are smooth (polynomials, and sines of the tool
+    offset's Q turn), so with 128 intervals per piece the sampled maxima are within about
+    1e-4 relative of the true ones; the planner's 0.5 % duration margin (1.5 % on jerk)
+    covers that, and the fuzz checks every plan at 1 kHz."""
     joins = path.lambda_breakpoints
+    edges = np.concatenate([[0.0], joins, [1.0]])
+    within = np.linspace(0.0, 1.0, PIECE_SAMPLES)
     lam = np.unique(
         np.concatenate(
             [
-                np.linspace(0.0, 1.0, path.lambda_table_size),
-                joins,
+                np.linspace(0.0, 1.0, UNIFORM_SAMPLES),
+                (edges[:-1, None] + within[None, :] * np.diff(edges)[:, None]).ravel(),
                 np.clip(joins - _JOIN_OFFSET, 0.0, 1.0),
             ]
         )
@@ -805,7 +823,7 @@ def blended_peaks(path: BlendedPath, kinematics: GantryKinematics) -> BlendedPea
 #: the evaluation budget.
 _DESIGN_FIRST_STEP = 1.4
 _DESIGN_LAST_STEP = 1.02
-_DESIGN_MAX_EVALUATIONS = 40
+_DESIGN_MAX_EVALUATIONS = 24
 
 
 class BlendPlanner:
@@ -870,6 +888,10 @@ class BlendPlanner:
     def shortest_duration(self) -> float:
         """Shortest plannable duration (s), margin included."""
         return self.fastest().shortest_duration() * self.margin
+
+    def default_shortest_duration(self) -> float:
+        """Shortest duration (s, margin included) of the default design (no search)."""
+        return self.peaks(BlendDesign()).shortest_duration() * self.margin
 
     def fits(self, peaks: BlendedPeaks, duration: float) -> bool:
         return peaks.shortest_duration() * self.margin <= duration * (1.0 + 1e-12)

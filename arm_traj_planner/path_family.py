@@ -50,8 +50,8 @@ U_CRUISE_BOUNDS = (0.0, 0.98)
 # i.e. infinite joint jerk, which the sampled peaks would not see.
 PATH_JERK_SHARE_BOUNDS = (0.02, 1.0)
 PER_SEGMENT = 3
-#: A blended path's block: its BlendDesign (cruise, corner, accel, jerk scales).
-PER_BLENDED = 4
+#: A blended path's block: its BlendDesign (cruise, corner, accel, jerk scales; step).
+PER_BLENDED = 5
 
 
 @dataclass(frozen=True)
@@ -132,8 +132,21 @@ class PathMoveFamily:
         )
         sizes = [PER_BLENDED if isinstance(p, BlendPlanner) else PER_SEGMENT for p in planners]
         object.__setattr__(self, "_offsets", np.concatenate([[0], np.cumsum(sizes)]).astype(int))
-        shortest_each = np.array([planner.shortest_duration() for planner in planners])
+
+        # A blended path's default design is close to its fastest (0.3 % on the portal
+        # move): the design search runs only when it is needed, to plan the shortest move or
+        # to tell whether a too-short budget is feasible at all.
+        def shortest_of(planner: SegmentPlanner | BlendPlanner, search: bool) -> float:
+            if isinstance(planner, BlendPlanner) and not search:
+                return planner.default_shortest_duration()
+            return planner.shortest_duration()
+
+        search = self.variable_duration
+        shortest_each = np.array([shortest_of(planner, search) for planner in planners])
         total = float(shortest_each.sum())
+        if total > self.max_duration * (1.0 + 1e-9) and not search:
+            shortest_each = np.array([shortest_of(planner, True) for planner in planners])
+            total = float(shortest_each.sum())
         shortest = planned_shortest(total)  # at least MIN_DURATION, as joint moves
         object.__setattr__(self, "planners", planners)
         object.__setattr__(self, "shortest", shortest)

@@ -393,6 +393,15 @@ def _cartesian_segments(
     if resolved.start_is_joints:
         check_positions("start", start, config)
         start = kinematics.joints_to_pose(start)
+    if any(radius > 0.0 for radius in resolved.blend_radii):
+        # Radii are part of the request's validity: judged before the workspace.
+        poses = np.array([start, *(spec.end for spec in resolved.segments)])
+        try:
+            check_blend_radii(
+                poses, [spec.kind for spec in resolved.segments], resolved.blend_radii
+            )
+        except BlendError as error:
+            raise InvalidRequest(str(error)) from None
     segments = []
     for index, spec in enumerate(resolved.segments):
         where = f"segment {index} ({spec.kind})" if len(resolved.segments) > 1 else spec.kind
@@ -428,15 +437,11 @@ def _blended_segments(
 ) -> tuple[CartesianSegment | BlendedPath, ...]:
     """Runs of line segments joined at waypoints with a blend radius > 0 become one
     BlendedPath each (the others stay as they are: the arm stops at radius-0 waypoints).
-    Raises InvalidRequest for radii that do not fit (blending.check_blend_radii) and
-    OutOfLimits if a blend leaves the workspace."""
-    kinds = [spec.kind for spec in resolved.segments]
+    The radii were checked (blending.check_blend_radii) by the caller. Raises
+    InvalidRequest for a blend reversing on itself and OutOfLimits if a blend leaves the
+    workspace."""
     poses = np.array([segments[0].start_pose] + [segment.end_pose for segment in segments])
     radii = resolved.blend_radii
-    try:
-        check_blend_radii(poses, kinds, radii)
-    except BlendError as error:
-        raise InvalidRequest(str(error)) from None
     kinematics = GantryKinematics(config.tool_offset)
     position_limits = JointLimits(config.position_min, config.position_max)
     limits = axis_limits_from(config.max_velocity, config.max_acceleration, config.max_jerk)

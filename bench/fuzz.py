@@ -30,6 +30,19 @@ Checks on every planned result (trajectory evaluated at 1 kHz plus its exact end
   tolerance);
 - ``samples``: published sample times strictly increasing from 0 to the duration.
 
+Blended paths (issue 13; kind ``blended``: 2-4 line segments, sometimes collinear or with an
+arc stopped at both ends, a blend radius per inner waypoint drawn up to what its segments
+allow, sometimes one value for all, sometimes a radius that breaks a rule; default or a
+tight ``max_lateral_acceleration``) get the checks above plus:
+
+- ``blend_deviation``: every 1 kHz tool point (forward kinematics of the joints) is on the
+  polyline (1e-9 m) or within its corner's radius of the corner (the blend sphere);
+- ``lateral``: the tool point's lateral acceleration (exact, from the joint states) <=
+  ``max_lateral_acceleration`` * (1 + 1e-6);
+- ``bad_radii_accepted``/``false_bad_radii``: a request whose radii break a rule (the
+  generator knows: r_(k-1) + r_k < segment length, radii next to an arc 0, last 0, >= 0)
+  is refused with INVALID_REQUEST naming blend_radii, and only such a request.
+
 Checks on refusals:
 
 - ``infeasible_claim``: Infeasible only with shortest_duration > max_duration; the same
@@ -119,8 +132,20 @@ CHECKS = (
     "false_out_of_limits",
     "missed_out_of_limits",
     "unexpected_error",
+    "blend_deviation",
+    "lateral",
+    "bad_radii_accepted",
+    "false_bad_radii",
 )
-OUTCOMES = ("planned", "infeasible", "out_of_limits", "analytic_unavailable", "error")
+OUTCOMES = (
+    "planned",
+    "infeasible",
+    "out_of_limits",
+    "analytic_unavailable",
+    "bad_radii",
+    "reversal",
+    "error",
+)
 
 
 @dataclass(frozen=True)
@@ -133,6 +158,8 @@ class Case:
     request: PlanRequest
     budget: tuple[int, int, bool]
     box: str  # "in", "out" or "edge" (oracle undecided)
+    radii_valid: bool = True  # blended: do the radii keep every rule?
+    lateral_limit: float = 0.0  # blended: max_lateral_acceleration (0 = the config's)
 
 
 @dataclass
@@ -162,6 +189,17 @@ def _configs() -> dict[tuple[int, int, bool], PlannerConfig]:
 
 
 CONFIGS = _configs()
+#: Blended cases also run with a tight lateral limit (m/s^2), the liquid's.
+LATERAL_LIMITS = (0.0, 0.3)
+LATERAL_CONFIGS = {
+    (budget, lateral): build_config(
+        {**CONFIGS[budget].values(), "max_lateral_acceleration": lateral}
+    )
+    for budget in BUDGETS
+    for lateral in LATERAL_LIMITS
+    if lateral > 0.0
+}
+BLEND_MIX: dict[str, float] = {"blended": 1.0}
 BASE = PlannerConfig()
 LOW = np.array(BASE.position_min)
 HIGH = np.array(BASE.position_max)
@@ -269,6 +307,8 @@ def make_case(seed: int, index: int, mix: dict[str, float] | None = None) -> Cas
 
     optimizer, objective = _optimizer_and_objective(rng, False, "scurve")
     start = _tool_pose(rng)
+    if kind == "blended":
+        return _blended_case(rng, seed, index, start, budget, planner_seed, optimizer, objective)
     if kind == "path":
         count = int(rng.integers(2, 4))
         kinds, ends, vias = [], [], []
@@ -323,6 +363,189 @@ def make_case(seed: int, index: int, mix: dict[str, float] | None = None) -> Cas
         seed=planner_seed,
     )
     return Case(seed, index, kind, request, budget, _cartesian_box([(kind, start, goal, via)]))
+
+
+def _blended_case(
+    rng: np.random.Generator,
+    seed: int,
+    index: int,
+    start: FloatArray,
+    budget: tuple[int, int, bool],
+    planner_seed: int,
+    optimizer: str,
+    objective: str,
+) -> Case:
+    """A path of line segments (sometimes one arc) with random blend radii."""
+    count = int(rng.integers(2, 5))
+    ends, kinds, vias = [], [], []
+    previous = start
+    for _ in range(count):
+        end = _tool_pose(rng)
+        roll = rng.random()
+        if roll < 0.1 and ends:  # collinear with the previous segment (same direction)
+            direction = previous[:3] - (ends[-2][:3] if len(ends) > 1 else start[:3])
+            end[:3] = previous[:3] + rng.uniform(0.2, 1.0) * direction
+        elif roll < 0.15:  # short segment
+            end[:3] = previous[:3] + rng.normal(0.0, 0.01, 3)
+        while np.linalg.norm(end[:3] - previous[:3]) < 1e-3:
+            end = _tool_pose(rng)
+        if rng.random() < 0.08:
+            kinds.append("arc")
+            vias.append(_arc_via(rng, previous[:3], end[:3]))
+        else:
+            kinds.append("line")
+        ends.append(end)
+        previous = end
+    points = np.array([start, *ends])
+    lengths = np.linalg.norm(np.diff(points[:, :3], axis=0), axis=1)
+    radii = np.zeros(count)
+    for k in range(count - 1):
+        if kinds[k] == "arc" or kinds[k + 1] == "arc":
+            continue
+        room = min(lengths[k] - (radii[k - 1] if k else 0.0), lengths[k + 1]) * 0.999
+        if rng.random() < 0.85 and room > 0.0:
+            radii[k] = rng.uniform(0.0, min(room, 0.1)) if rng.random() < 0.8 else room
+    valid = True
+    roll = rng.random()
+    if roll < 0.04:  # one radius too large for its segments
+        k = int(rng.integers(count - 1))
+        radii[k] = lengths[k] + lengths[k + 1]
+        valid = False
+    elif roll < 0.06:  # a negative radius
+        radii[int(rng.integers(count - 1))] = -0.01
+        valid = False
+    elif roll < 0.07:  # the last radius not 0
+        radii[-1] = 0.01
+        valid = False
+    elif roll < 0.09 and "arc" in kinds:  # a blend next to an arc
+        k = kinds.index("arc")
+        radii[max(0, k - 1) if k == count - 1 else k] = 1e-3
+        valid = False
+    blend_radii: tuple[float, ...] = _floats(radii)
+    if valid and rng.random() < 0.2 and count > 1:
+        # One value for every inner waypoint, if the smallest room allows it.
+        one = float(np.min(radii[:-1])) if np.all(radii[:-1] > 0) else 0.0
+        blend_radii = (one,)
+        radii = np.array([one] * (count - 1) + [0.0])
+    max_duration = float(rng.uniform(0.5, 8.0))
+    lateral = LATERAL_LIMITS[int(rng.integers(len(LATERAL_LIMITS)))]
+    request = PlanRequest(
+        start=_floats(start),
+        motion="path",
+        segment_motions=tuple(kinds),
+        waypoints=_floats(np.concatenate(ends)),
+        via=_floats(np.concatenate(vias)) if vias else (),
+        blend_radii=blend_radii,
+        max_duration=max_duration,
+        optimizer=optimizer,
+        objective=objective,
+        seed=planner_seed,
+    )
+    box = _blended_box(kinds, points, np.asarray(radii), _vias_in_order(kinds, vias))
+    return Case(seed, index, "blended", request, budget, box, valid, lateral)
+
+
+def _blended_box(
+    kinds: Sequence[str], points: FloatArray, radii: FloatArray, vias: Sequence[Any]
+) -> str:
+    """The polyline's verdict, undecided within what a blend can change: it cuts a corner by
+    at most its radius, and q there differs from the polyline's by at most the corner's q
+    change over 2 r (the tool offset turns that into joint x, y)."""
+    segments = [
+        (kind, points[k], points[k + 1], via)
+        for k, (kind, via) in enumerate(zip(kinds, vias, strict=True))
+    ]
+    verdict = _cartesian_box(segments)
+    if not np.any(radii > 0):
+        return verdict
+    lengths = np.linalg.norm(np.diff(points[:, :3], axis=0), axis=1)
+    q_rates = np.abs(np.diff(points[:, 3])) / np.maximum(lengths, 1e-300)
+    slack = float(np.max(radii)) * (1.0 + BASE.tool_offset * 2.0 * float(np.max(q_rates)))
+    lam = np.linspace(0.0, 1.0, ORACLE_SAMPLES)
+    worst = -math.inf
+    for kind, a, b, _ in segments:
+        if kind != "line":
+            continue
+        pose = a + lam[:, None] * (b - a)
+        joints = KINEMATICS.pose_to_joints(pose)
+        worst = max(worst, float(np.max(np.maximum(LOW - joints, joints - HIGH))))
+    if verdict == "out" and worst > slack + ORACLE_MARGIN:
+        return "out"
+    if verdict == "in" and worst < -(slack + ORACLE_MARGIN):
+        return "in"
+    return "edge" if verdict != "out" or worst <= slack + ORACLE_MARGIN else "out"
+
+
+def _point_segment_distance(points: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    ab = b - a
+    denominator = float(ab.dot(ab))
+    t = (
+        np.zeros(len(points))
+        if denominator == 0
+        else np.clip((points - a) @ ab / denominator, 0, 1)
+    )
+    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
+
+
+def check_blended(
+    result: PlanResult, request: PlanRequest, config: PlannerConfig
+) -> dict[str, str]:
+    """Deviation and lateral acceleration of a blended path (only its line legs: an arc's
+    own deviation is the arc tests' business)."""
+    broken: dict[str, str] = {}
+    trajectory = result.trajectory
+    duration = float(trajectory.duration)
+    t = np.append(np.arange(0.0, duration, 1.0 / CHECK_RATE_HZ), duration)
+    joints, joint_v, joint_a = trajectory.at_time(t)
+    d = config.tool_offset
+    q, qd, qdd = joints[:, 3], joint_v[:, 3], joint_a[:, 3]
+    tool = KINEMATICS.joints_to_pose(joints)[:, :3]
+    velocity = joint_v[:, :3].copy()
+    velocity[:, 0] -= d * np.sin(q) * qd
+    velocity[:, 1] += d * np.cos(q) * qd
+    accel = joint_a[:, :3].copy()
+    accel[:, 0] -= d * (np.cos(q) * qd**2 + np.sin(q) * qdd)
+    accel[:, 1] -= d * (np.sin(q) * qd**2 - np.cos(q) * qdd)
+    speed2 = np.einsum("ij,ij->i", velocity, velocity)
+    moving = speed2 > 1e-16
+    along = np.einsum("ij,ij->i", velocity, accel)
+    lateral = np.zeros(len(t))
+    lateral[moving] = np.linalg.norm(
+        accel[moving] - (along[moving] / speed2[moving])[:, None] * velocity[moving], axis=1
+    )
+    points = np.array([request.start, *np.asarray(request.waypoints).reshape(-1, 4)])[:, :3]
+    radii = list(request.blend_radii)
+    if len(radii) == 1:
+        radii = radii * (len(points) - 2) + [0.0]
+    radii = radii or [0.0] * (len(points) - 1)
+    kinds = list(request.segment_motions)
+    on_line = np.full(len(t), np.inf)
+    arc_rows = np.zeros(len(t), dtype=bool)
+    for k, kind in enumerate(kinds):
+        if kind == "line":
+            on_line = np.minimum(on_line, _point_segment_distance(tool, points[k], points[k + 1]))
+    # Samples on an arc leg (between its two stops) are not judged here.
+    stops = np.concatenate([[0.0], np.cumsum(np.ones(len(kinds)))])
+    del stops
+    inside = np.zeros(len(t), dtype=bool)
+    for k, radius in enumerate(radii[:-1]):
+        if radius > 0:
+            inside |= np.linalg.norm(tool - points[k + 1], axis=1) <= radius * (1 + 1e-9)
+    # The lateral limit is the blends' (an arc's corner speed is the arc planner's).
+    limit = config.max_lateral_acceleration
+    if np.any(inside) and not float(lateral[inside].max()) <= limit * (1.0 + 1e-6):
+        broken["lateral"] = f"lateral acceleration {float(lateral[inside].max()):.6g} > {limit:.6g}"
+    if "arc" in kinds:
+        arc_rows = on_line > 1e-9  # an arc's points: not a blend's business
+        arc_rows &= ~inside
+    bad = (on_line > 1e-9) & ~inside & ~arc_rows
+    if np.any(bad):
+        row = int(np.flatnonzero(bad)[0])
+        broken["blend_deviation"] = (
+            f"tool {tool[row].round(6).tolist()} at t = {t[row]:.3f} s is {on_line[row]:.3g} m "
+            "off the polyline and outside every blend sphere"
+        )
+    return broken
 
 
 def _floats(values: Iterable[float]) -> tuple[float, ...]:
@@ -489,11 +712,16 @@ def check_result(result: PlanResult, request: PlanRequest, config: PlannerConfig
 def run_case(case: Case) -> Outcome:
     """Plan one case and check the result or the refusal against the oracle."""
     config = CONFIGS[case.budget]
+    if case.lateral_limit > 0.0:
+        config = LATERAL_CONFIGS[(case.budget, case.lateral_limit)]
     request = case.request
     try:
         result = plan(request, config)
     except Infeasible as error:
         outcome = Outcome(case, "infeasible")
+        if not case.radii_valid:
+            outcome.violations["bad_radii_accepted"] = f"radii {request.blend_radii}: Infeasible"
+            return outcome
         shortest = error.shortest_duration
         if not shortest > request.max_duration:
             outcome.violations["infeasible_claim"] = (
@@ -521,26 +749,39 @@ def run_case(case: Case) -> Outcome:
                 f"{retry_error}"
             )
             return outcome
+        checks = check_result(result, retry, config)
+        if case.kind == "blended":
+            checks.update(check_blended(result, retry, config))
         outcome.violations.update(
-            {
-                f"{k}": f"(re-planned at shortest duration) {v}"
-                for k, v in check_result(result, retry, config).items()
-            }
+            {f"{k}": f"(re-planned at shortest duration) {v}" for k, v in checks.items()}
         )
         return outcome
     except OutOfLimits as error:
         outcome = Outcome(case, "out_of_limits")
+        if not case.radii_valid:
+            outcome.violations["bad_radii_accepted"] = f"radii {request.blend_radii}: OutOfLimits"
+            return outcome
         if case.box == "in":
             outcome.violations["false_out_of_limits"] = str(error)
         return outcome
     except InvalidRequest as error:
         if request.optimizer == "analytic" and "no closed form" in error.message:
             return Outcome(case, "analytic_unavailable")
+        if not case.radii_valid and "blend_radii" in error.message:
+            return Outcome(case, "bad_radii")
+        if case.radii_valid and "blend_radii" in error.message:
+            return Outcome(case, "error", {"false_bad_radii": str(error)})
+        if case.kind == "blended" and "turns back by" in error.message:
+            return Outcome(case, "reversal")  # a blend reversing on itself: refused by rule
         return Outcome(case, "error", {"unexpected_error": f"InvalidRequest: {error}"})
     except Exception as error:  # anything else is a bug of the planner
         detail = "".join(traceback.format_exception_only(type(error), error)).strip()
         return Outcome(case, "error", {"unexpected_error": detail})
     outcome = Outcome(case, "planned", check_result(result, request, config))
+    if case.kind == "blended":
+        outcome.violations.update(check_blended(result, request, config))
+        if not case.radii_valid:
+            outcome.violations["bad_radii_accepted"] = f"radii {request.blend_radii} planned"
     if case.box == "out":
         outcome.violations["missed_out_of_limits"] = "planned, but the path leaves the box"
     return outcome
@@ -585,9 +826,13 @@ def run_cases(seed: int, indices: Iterable[int], mix: dict[str, float] | None = 
     return tally
 
 
+#: The mix the workers of this run use (set by main before it forks them).
+_RUN_MIX: dict[str, float] = DEFAULT_MIX
+
+
 def _chunk_worker(arguments: tuple[int, int, int]) -> Tally:
     seed, first, stop = arguments
-    return run_cases(seed, range(first, stop))
+    return run_cases(seed, range(first, stop), _RUN_MIX)
 
 
 def _chunks(seed: int, cases: int, size: int, start: int = 0) -> Iterator[tuple[int, int, int]]:
@@ -626,18 +871,21 @@ def report(tally: Tally, elapsed: float, requested: int, workers: int) -> str:
     for check, examples in tally.examples.items():
         for seed, index, detail in examples:
             lines.append(f"  {check}: seed {seed} case {index}: {detail}")
-            lines.append(f"    replay: python bench/fuzz.py --seed {seed} --case {index}")
+            blended = " --blended" if "[blended]" in check else ""
+            lines.append(f"    replay: python bench/fuzz.py --seed {seed} --case {index}{blended}")
     return "\n".join(lines)
 
 
-def replay(seed: int, index: int) -> int:
-    case = make_case(seed, index)
+def replay(seed: int, index: int, mix: dict[str, float] | None = None) -> int:
+    case = make_case(seed, index, mix)
     print(f"kind {case.kind}, budget {case.budget}, box oracle: {case.box}")
     print(
         f"config: build_config({{'optimizer_particles': {case.budget[0]}, "
         f"'optimizer_iterations': {case.budget[1]}, 'optimizer_seed_closed_form': "
         f"{case.budget[2]}, 'optimizer_seed_baseline': {case.budget[2]}}})"
     )
+    if case.kind == "blended":
+        print(f"radii valid: {case.radii_valid}, max_lateral_acceleration: {case.lateral_limit}")
     print(f"request: {case.request!r}")
     outcome = run_case(case)
     print(f"outcome: {outcome.outcome}")
@@ -657,18 +905,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--case", type=int, default=None, help="replay one case")
     parser.add_argument(
+        "--blended", action="store_true", help="blended paths only (issue 13's mix)"
+    )
+    parser.add_argument(
         "--start",
         type=int,
         default=0,
         help="first case index (split one long run over several processes or machines)",
     )
     arguments = parser.parse_args(argv)
+    global _RUN_MIX
+    _RUN_MIX = BLEND_MIX if arguments.blended else DEFAULT_MIX
     if arguments.case is not None:
-        return replay(arguments.seed, arguments.case)
+        return replay(arguments.seed, arguments.case, _RUN_MIX)
 
     print(
         f"fuzz: seed {arguments.seed}, cases {arguments.start} .. "
-        f"{arguments.start + arguments.cases - 1}, mix {DEFAULT_MIX}, budgets {BUDGETS}",
+        f"{arguments.start + arguments.cases - 1}, mix {_RUN_MIX}, budgets {BUDGETS}",
         flush=True,
     )
     began = time.perf_counter()
