@@ -1,6 +1,8 @@
-"""Command line: plan a move with the core alone, no ROS.
+"""Command line: plan a move with the core alone, no ROS (``plan``), or ask the running
+planner node (``call``, call.py) with the same request flags.
 
     python -m arm_traj_planner plan --start 0.1 0.1 0.05 0 --goal 0.4 0.3 0.15 1.5708 --json
+    python -m arm_traj_planner call --goal 0.4 0.3 0.15 1.5708 --fitness sim --execute
 
 Prints one JSON object (the service response's fields plus joint_names, time and the sampled
 positions, velocities and accelerations, one row per sample), or a readable table without
@@ -56,19 +58,20 @@ def result_to_dict(result: PlanResult) -> dict[str, Any]:
     }
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="python -m arm_traj_planner", description=__doc__.split("\n")[0]
+def add_request_arguments(parser: argparse.ArgumentParser, *, start_required: bool) -> None:
+    """The flags of one planning request, shared by ``plan`` (the core here) and ``call`` (the
+    running node): add a request flag here, and to :func:`request_from_arguments`, once."""
+    parser.add_argument(
+        "--start",
+        nargs=4,
+        type=float,
+        required=start_required,
+        default=(),
+        metavar=("X", "Y", "Z", "Q"),
+        help="m, m, m, rad" + ("" if start_required else "; omitted = the arm's /joint_states"),
     )
-    commands = parser.add_subparsers(dest="command", required=True)
-    plan_parser = commands.add_parser("plan", help="plan one move and print it")
-    plan_parser.add_argument(
-        "--start", nargs=4, type=float, required=True, metavar=("X", "Y", "Z", "Q")
-    )
-    plan_parser.add_argument(
-        "--goal", nargs=4, type=float, default=(), metavar=("X", "Y", "Z", "Q")
-    )
-    plan_parser.add_argument(
+    parser.add_argument("--goal", nargs=4, type=float, default=(), metavar=("X", "Y", "Z", "Q"))
+    parser.add_argument(
         "--via",
         nargs="+",
         type=float,
@@ -76,7 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="V",
         help="arc: X Y Z of a point on the arc; path: 3 values per arc segment",
     )
-    plan_parser.add_argument(
+    parser.add_argument(
         "--waypoints",
         nargs="+",
         type=float,
@@ -84,14 +87,14 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="W",
         help="path: X Y Z Q of each segment's end",
     )
-    plan_parser.add_argument(
+    parser.add_argument(
         "--segments",
         nargs="+",
         default=(),
         choices=("line", "arc"),
         help="path: the motion of each segment",
     )
-    plan_parser.add_argument(
+    parser.add_argument(
         "--blend-radius",
         nargs="+",
         type=float,
@@ -100,32 +103,79 @@ def build_parser() -> argparse.ArgumentParser:
         help="path: blend radius (m) at the waypoints, one for every inner waypoint or one "
         "per waypoint (the last 0); 0 = stop there",
     )
-    plan_parser.add_argument("--max-duration", type=float, default=0.0, help="s; 0 = config")
-    plan_parser.add_argument(
+    parser.add_argument("--max-duration", type=float, default=0.0, help="s; 0 = config")
+    parser.add_argument(
         "--vibration-frequency",
         type=float,
         default=0.0,
         help="Hz of the payload's slosh mode; 0 = parameter payload_frequency_hz",
     )
-    plan_parser.add_argument(
+    parser.add_argument(
         "--vibration-damping",
         type=float,
         default=0.0,
         help="damping ratio of the slosh mode; 0 = parameter, negative = undamped (0)",
     )
-    plan_parser.add_argument(
+    parser.add_argument(
         "--vibration-band",
         type=float,
         default=0.0,
         help="relative band half-width b (worst case over f(1-b)..f(1+b)); 0 = parameter, "
         "negative = the one frequency (b = 0)",
     )
-    plan_parser.add_argument("--seed", type=int, default=0, help="0 = nondeterministic")
+    parser.add_argument("--seed", type=int, default=0, help="0 = nondeterministic")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_choice_arguments(parser)
+
+
+def request_from_arguments(arguments: argparse.Namespace) -> PlanRequest:
+    """The PlanRequest the shared request flags describe."""
+    return PlanRequest(
+        **{name: getattr(arguments, name) for name in REQUEST_CHOICES},
+        start=tuple(arguments.start),
+        goal=tuple(arguments.goal),
+        via=tuple(arguments.via),
+        waypoints=tuple(arguments.waypoints),
+        segment_motions=tuple(arguments.segments),
+        blend_radii=tuple(arguments.blend_radius),
+        max_duration=arguments.max_duration,
+        seed=arguments.seed,
+        vibration_frequency=arguments.vibration_frequency,
+        vibration_damping=arguments.vibration_damping,
+        vibration_band=arguments.vibration_band,
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m arm_traj_planner", description=__doc__.split("\n")[0]
+    )
+    commands = parser.add_subparsers(dest="command", required=True)
+    plan_parser = commands.add_parser("plan", help="plan one move with the core and print it")
     plan_parser.add_argument(
         "--config", default=None, help="planner YAML (default: config/planner.yaml)"
     )
-    plan_parser.add_argument("--json", action="store_true", help="print one JSON object")
-    add_choice_arguments(plan_parser)
+    add_request_arguments(plan_parser, start_required=True)
+    call_parser = commands.add_parser(
+        "call",
+        help="ask the running planner node (the action with a progress bar for sim fitness or "
+        "--progress, else the service) and print the result",
+    )
+    add_request_arguments(call_parser, start_required=False)
+    call_parser.add_argument(
+        "--execute",
+        action="store_true",
+        help="run the plan on the arm and wait until /joint_states reach its end",
+    )
+    call_parser.add_argument(
+        "--progress",
+        action="store_true",
+        help="use the action and show a progress bar (always so for --fitness sim)",
+    )
+    call_parser.add_argument(
+        "--timeout", type=float, default=600.0, help="s to wait for the node and the plan"
+    )
+    call_parser.add_argument("--namespace", default="", help="namespace of the planner node")
     return parser
 
 
@@ -156,25 +206,16 @@ def _fail(code: ResultCode, message: str, as_json: bool) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     arguments = build_parser().parse_args(argv)
+    if arguments.command == "call":
+        from .call import run_call  # rclpy only here: `plan` works without ROS
+
+        return run_call(arguments, request_from_arguments(arguments))
     try:
         config_path = arguments.config or cfg.default_config_dir() / "planner.yaml"
         config = cfg.build_config(cfg.load_yaml_parameters(config_path))
     except (OSError, cfg.ConfigError) as error:
         return _fail(ResultCode.INVALID_REQUEST, f"configuration: {error}", arguments.json)
-    request = PlanRequest(
-        **{name: getattr(arguments, name) for name in REQUEST_CHOICES},
-        start=arguments.start,
-        goal=arguments.goal,
-        via=arguments.via,
-        waypoints=arguments.waypoints,
-        segment_motions=arguments.segments,
-        blend_radii=arguments.blend_radius,
-        max_duration=arguments.max_duration,
-        seed=arguments.seed,
-        vibration_frequency=arguments.vibration_frequency,
-        vibration_damping=arguments.vibration_damping,
-        vibration_band=arguments.vibration_band,
-    )
+    request = request_from_arguments(arguments)
     try:
         result = plan(request, config)
     except PlanningError as error:

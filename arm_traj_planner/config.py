@@ -301,6 +301,14 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         high=0.9,
     ),
     ParameterSpec(
+        "action_max_goals",
+        2,
+        "Goals of the optimize_trajectory action planned at once; one more is rejected (the "
+        "node logs why). Fixed at start-up: the executor gets a thread per goal.",
+        low=1,
+        high=16,
+    ),
+    ParameterSpec(
         "weight_acceleration",
         1.0,
         "Weight of normalised peak |a| in 'weighted'.",
@@ -362,6 +370,7 @@ class PlannerConfig:
     payload_frequency_hz: float = 4.0
     payload_damping_ratio: float = 0.02
     payload_frequency_band: float = 0.1
+    action_max_goals: int = 2
 
     def values(self) -> dict[str, Any]:
         """The parameter values as a plain mapping (the inverse of :func:`build_config`)."""

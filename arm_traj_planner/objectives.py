@@ -287,6 +287,19 @@ The model evaluator reads the planned trajectories' analytic peaks; the sim eval
 (the node maps its own SimulatorUnavailable to the service's error code)."""
 
 
+def unmeasured(joints: int) -> Measurement:
+    """The Measurement of a candidate an evaluator skipped (a cancel stopped its batch):
+    infinite everywhere, so every objective judges it +inf (or NaN, which the optimisers treat
+    as +inf) and it never becomes the best."""
+    infinite = np.full(joints, math.inf)
+    return Measurement(infinite, infinite.copy(), math.inf, math.inf, math.inf)
+
+
+def is_unmeasured(measurement: Measurement) -> bool:
+    """True for what :func:`unmeasured` returns."""
+    return math.isinf(measurement.duration)
+
+
 FitnessFunction = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 """The optimisers' objective: (n, d) candidates in, (n,) fitness out (lower is better)."""
 

@@ -11,6 +11,7 @@ boundary turns them into the service's error_code and message. No rclpy here.
 
 from __future__ import annotations
 
+import inspect
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -35,8 +36,10 @@ from .objectives import (
     Evaluator,
     Weights,
     combine_axis_terms,
+    is_unmeasured,
     penalized,
     trajectory_excess,
+    unmeasured,
 )
 from .optimizers import IterationInfo, minimize, minimize_separable
 from .path_family import PathMoveFamily
@@ -91,9 +94,29 @@ class SimulatorUnavailable(PlanningError):
 
 
 class Cancelled(PlanningError):
-    """The caller's should_stop said stop (shutdown, timeout)."""
+    """The caller's should_stop said stop (shutdown, timeout) and on_stop was 'raise'."""
 
     code = ResultCode.INTERNAL_ERROR
+
+
+@dataclass(frozen=True)
+class Progress:
+    """What :func:`plan` reports to its callback after every optimiser iteration (the
+    OptimizeTrajectory action's feedback).
+
+    iteration: iterations done (1 after the initial population) of ``iterations``;
+    evaluations: candidates measured so far; best_fitness, baseline_fitness: objective values
+    (lower is better); elapsed: s since plan() began; time_left: s the remaining iterations
+    will take at the mean pace of those done so far (0 after the last).
+    """
+
+    iteration: int
+    iterations: int
+    evaluations: int
+    best_fitness: float
+    baseline_fitness: float
+    elapsed: float
+    time_left: float
 
 
 @dataclass(frozen=True)
@@ -169,6 +192,7 @@ class PlanResult:
     fitness_source: str
     parameters: NDArray[np.float64] = field(repr=False)
     message: str = ""
+    cancelled: bool = False  # should_stop ended the optimiser early (on_stop 'best')
 
 
 @dataclass(frozen=True)
@@ -501,12 +525,21 @@ def plan(
     *,
     evaluator: Evaluator | None = None,
     should_stop: Callable[[], bool] | None = None,
+    callback: Callable[[Progress], None] | None = None,
+    on_stop: str = "raise",
 ) -> PlanResult:
     """Plan one move. See the module docstring; raises PlanningError subclasses.
 
     evaluator: measures candidates for ``fitness: sim`` (required then; ignored for model).
-    should_stop: polled after every optimiser iteration; True aborts with Cancelled.
+    should_stop: polled after every optimiser iteration and, with an evaluator, before each
+    candidate it runs (an evaluator taking a ``should_stop`` keyword polls it itself, inside
+    its batch; the candidates it skips count as unmeasured and never win).
+    callback: called with a :class:`Progress` after every optimiser iteration.
+    on_stop: what a True from should_stop does: 'raise' (Cancelled, nothing returned) or
+    'best' (the best plan so far, limit-checked like any other, with ``cancelled`` set).
     """
+    if on_stop not in ("raise", "best"):
+        raise ValueError(f"on_stop must be 'raise' or 'best', got {on_stop!r}")
     began = time.perf_counter()
     config = config or cfg.PlannerConfig()
     resolved = resolve_request(request, config)
@@ -553,6 +586,7 @@ def plan(
     history: tuple[float, ...] = ()
     evaluations = 0
     message = ""
+    cancelled = False
     if resolved.optimizer == "none":
         best_x, best_fitness = baseline_x, baseline_fitness
     elif resolved.optimizer == "analytic":
@@ -572,9 +606,26 @@ def plan(
         best_x = analytic
         best_fitness = float(fitness_of(best_x)[0])
     else:
-        best_x, best_fitness, history, evaluations, message = _optimize(
-            resolved, config, family, fitness_of, baseline_x, baseline_fitness, should_stop
+        # The baseline above is measured whole; the optimiser's candidates may be cut short.
+        optimizer_fitness = fitness_of
+        stopper = _StopCheck(should_stop)
+        if resolved.fitness == "sim" and evaluator is not None and should_stop is not None:
+            optimizer_fitness = family.fitness_function(
+                resolved.objective, weights, stopper.wrap(evaluator)
+            )
+        run = _optimize(
+            resolved,
+            config,
+            family,
+            optimizer_fitness,
+            baseline_x,
+            baseline_fitness,
+            stopper,
+            _progress_reporter(callback, began, baseline_fitness, config.optimizer_iterations),
         )
+        best_x, best_fitness, history, evaluations, message, cancelled = run
+        if cancelled and on_stop == "raise":
+            raise Cancelled("planning was cancelled before the optimiser finished")
 
     trajectory = family.decode(best_x)
     _refuse_limit_breaking(trajectory, family)
@@ -598,7 +649,72 @@ def plan(
         fitness_source=resolved.fitness,
         parameters=best_x,
         message=message,
+        cancelled=cancelled,
     )
+
+
+class _StopCheck:
+    """should_stop, polled per iteration and per candidate; counts the candidates skipped."""
+
+    def __init__(self, should_stop: Callable[[], bool] | None) -> None:
+        self.should_stop = should_stop
+        self.skipped = 0
+
+    def __call__(self) -> bool:
+        return bool(self.should_stop is not None and self.should_stop())
+
+    def wrap(self, evaluator: Evaluator) -> Evaluator:
+        """The evaluator, stopping at its next candidate once should_stop says so."""
+        try:
+            polls_itself = "should_stop" in inspect.signature(evaluator).parameters
+        except (TypeError, ValueError):
+            polls_itself = False
+
+        def run(trajectories: Sequence[Any]) -> Sequence[Any]:
+            if polls_itself:
+                measurements = list(evaluator(trajectories, should_stop=self))  # type: ignore[call-arg]
+            else:
+                measurements = []
+                for trajectory in trajectories:
+                    stop = self()
+                    measurements.extend(
+                        [unmeasured(len(trajectory.peak_acceleration))]
+                        if stop
+                        else evaluator([trajectory])
+                    )
+            self.skipped += sum(1 for measurement in measurements if is_unmeasured(measurement))
+            return measurements
+
+        return run
+
+
+def _progress_reporter(
+    callback: Callable[[Progress], None] | None,
+    began: float,
+    baseline_fitness: float,
+    iterations: int,
+) -> Callable[[IterationInfo, int], None]:
+    """IterationInfo (+ evaluations measured) -> Progress for the caller's callback."""
+    optimizer_began = time.perf_counter()
+
+    def report(info: IterationInfo, evaluations: int) -> None:
+        if callback is None:
+            return
+        now = time.perf_counter()
+        per_iteration = (now - optimizer_began) / max(info.iteration, 1)
+        callback(
+            Progress(
+                iteration=info.iteration,
+                iterations=iterations,
+                evaluations=evaluations,
+                best_fitness=float(info.best_fun),
+                baseline_fitness=baseline_fitness,
+                elapsed=now - began,
+                time_left=per_iteration * max(iterations - info.iteration, 0),
+            )
+        )
+
+    return report
 
 
 def _optimize(
@@ -608,8 +724,9 @@ def _optimize(
     fitness_of: Callable[[NDArray[np.float64]], NDArray[np.float64]],
     baseline_x: NDArray[np.float64],
     baseline_fitness: float,
-    should_stop: Callable[[], bool] | None,
-) -> tuple[NDArray[np.float64], float, tuple[float, ...], int, str]:
+    should_stop: _StopCheck,
+    report: Callable[[IterationInfo, int], None],
+) -> tuple[NDArray[np.float64], float, tuple[float, ...], int, str, bool]:
     rng = np.random.default_rng(resolved.seed if resolved.seed else None)
     seeds = []
     if config.optimizer_seed_closed_form:
@@ -640,7 +757,8 @@ def _optimize(
 
     def on_iteration(info: IterationInfo) -> bool:
         nonlocal cancelled
-        cancelled = bool(should_stop and should_stop())
+        report(info, info.nfev + extra_evaluations - should_stop.skipped)
+        cancelled = should_stop()
         return cancelled
 
     budget = (config.optimizer_particles, config.optimizer_iterations)
@@ -680,16 +798,25 @@ def _optimize(
             x0=x0,
             options=options,
         )
-    if cancelled:
-        raise Cancelled("planning was cancelled before the optimiser finished")
     best_x, best_fitness = np.asarray(result.x, dtype=float), float(result.fun)
-    message = ""
+    evaluations = result.nfev + extra_evaluations - should_stop.skipped
+    message = (
+        f"cancelled after {result.nit} of {budget[1]} iterations ({evaluations} evaluations): "
+        "the best plan so far"
+        if cancelled
+        else ""
+    )
     if not best_fitness < penalized(0.0):
-        # Only reachable without the baseline seed: never emit a limit-breaking trajectory.
+        # Reachable without the baseline seed, or cancelled before any candidate was
+        # measured: never emit a limit-breaking (or unmeasured) trajectory.
         best_x, best_fitness = baseline_x, baseline_fitness
-        message = "the optimiser found no candidate within the limits; returned the baseline"
+        message = (
+            f"{message}; cancelled before any candidate was measured: returned the baseline"
+            if cancelled
+            else "the optimiser found no candidate within the limits; returned the baseline"
+        )
     history = tuple(float(v) for v in result.history)
-    return best_x, best_fitness, history, result.nfev + extra_evaluations, message
+    return best_x, best_fitness, history, evaluations, message, cancelled
 
 
 def _around_best_seed(
@@ -733,6 +860,7 @@ __all__ = [
     "PlanResult",
     "PlanningError",
     "ProfileError",
+    "Progress",
     "ResultCode",
     "SimulatorUnavailable",
     "plan",

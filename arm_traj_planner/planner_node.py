@@ -1,25 +1,33 @@
-"""The planner node: serves ``plan_trajectory`` and, with execute, publishes the result.
+"""The planner node: serves ``plan_trajectory`` (service, quick calls) and
+``optimize_trajectory`` (action: feedback after every optimiser iteration, cancel returns the
+best plan so far) and, with execute, publishes the result.
 
 A thin adapter: parameters and messages in, one :func:`arm_traj_planner.planner.plan` call,
 messages out. Every exception is caught in the callback and returned as an error code
 (an exception escaping an rclpy callback kills the node and leaves the client hanging).
 
-Threads: the service runs in a reentrant callback group, the /joint_states subscription in its
-own group, on a MultiThreadedExecutor, so several requests are served at once and a request
-never waits on a callback that cannot run. The arms of ``fitness: sim`` are not on this
-executor: each SimChannel has nodes and threads of its own (sim_evaluator.py).
+Both run one code path (:meth:`PlannerNode._serve`: plan() with its callback and should_stop).
+Threads: the service and the action run in a reentrant callback group, the /joint_states
+subscription in its own group, on a MultiThreadedExecutor with a thread per allowed goal
+(action_max_goals) plus some for service calls, goal and cancel requests, so several requests
+are served at once, a cancel is taken while its goal plans, and a request never waits on a
+callback that cannot run. A goal beyond action_max_goals is rejected at once, not queued.
+The arms of ``fitness: sim`` are not on this executor: each SimChannel has nodes and threads
+of its own (sim_evaluator.py).
 """
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any
 
 import rclpy
+from arm_traj_interfaces.action import OptimizeTrajectory
 from arm_traj_interfaces.srv import PlanTrajectory
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -27,6 +35,7 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
     SetParametersResult,
 )
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
@@ -39,11 +48,13 @@ from trajectory_msgs.msg import JointTrajectory
 from . import config as cfg
 from . import ros_conversions as conv
 from . import ros_graph
-from .planner import Infeasible, PlanningError, PlanRequest, ResultCode, plan
+from .planner import Infeasible, PlanningError, PlanRequest, Progress, ResultCode, plan
 from .sim_evaluator import DrainedSubscriptions, SimEvaluator
 
 TRAJECTORY_TOPIC = "joint_trajectory_controller/joint_trajectory"
 JOINT_STATES_TOPIC = "joint_states"
+# Executor threads beyond one per allowed goal: service calls, goal/cancel/result requests.
+SPARE_THREADS = 4
 
 # Only the latest joint state matters here (an empty start), so depth 1: during a trial the
 # root arm publishes thousands of states per second and this executor takes just the newest.
@@ -133,8 +144,22 @@ class PlannerNode(Node):
         self._graph_reported: set[str] = set()
         self._graph_checks = 0
         self._graph_timer = self.create_timer(GRAPH_CHECK_PERIOD_S, self._check_graph)
+        # Fixed at start-up: main() sizes the executor from it.
+        self.max_goals = self._config.action_max_goals
+        self._goal_lock = threading.Lock()
+        self._active_goals = 0
+        self._action_server = ActionServer(
+            self,
+            OptimizeTrajectory,
+            "optimize_trajectory",
+            execute_callback=self._on_optimize,
+            goal_callback=self._on_goal,
+            cancel_callback=lambda _goal_handle: CancelResponse.ACCEPT,
+            callback_group=self._service_group,
+        )
         self.get_logger().info(
-            f"serving {self.resolve_service_name('plan_trajectory')}; default optimizer "
+            f"serving {self.resolve_service_name('plan_trajectory')} and the action "
+            f"optimize_trajectory (at most {self.max_goals} goals at once); default optimizer "
             f"'{self._config.optimizer}', profile '{self._config.profile}', "
             f"max_duration {self._config.max_duration} s"
         )
@@ -171,7 +196,7 @@ class PlannerNode(Node):
             new_config = cfg.build_config(values)
         except cfg.ConfigError as error:
             return SetParametersResult(successful=False, reason=str(error))
-        for fixed in ("sim_namespaces", "trial_reset"):
+        for fixed in ("sim_namespaces", "trial_reset", "action_max_goals"):
             if getattr(new_config, fixed) != getattr(self._config, fixed):
                 return SetParametersResult(
                     successful=False, reason=f"{fixed} is fixed at start-up; restart the node"
@@ -204,6 +229,72 @@ class PlannerNode(Node):
                 self._latest_positions = positions
 
     def _on_plan(self, request: Any, response: Any) -> Any:
+        # A node shutting down stops a long (sim) plan at its next candidate.
+        self._serve(request, response, should_stop=lambda: not self.context.ok())
+        return response
+
+    def _on_goal(self, goal_request: Any) -> GoalResponse:
+        """Admit a goal if fewer than action_max_goals are planning; else reject it now (a
+        queued goal would hold a client for the length of the others' plans)."""
+        with self._goal_lock:
+            if self._active_goals >= self.max_goals:
+                self.get_logger().warning(
+                    f"optimize_trajectory goal rejected: {self._active_goals} goals are "
+                    f"planning, the limit (parameter action_max_goals) is {self.max_goals}"
+                )
+                return GoalResponse.REJECT
+            self._active_goals += 1  # released when its execute callback ends
+        return GoalResponse.ACCEPT
+
+    def _on_optimize(self, goal_handle: Any) -> Any:
+        result = OptimizeTrajectory.Result()
+        try:
+
+            def feedback(progress: Progress) -> None:
+                try:
+                    goal_handle.publish_feedback(conv.feedback_msg(progress))
+                except Exception as error:  # a lost feedback must not lose the plan
+                    self.get_logger().warning(f"feedback not sent: {error!r}")
+
+            stopped = self._serve(
+                goal_handle.request,
+                result,
+                should_stop=lambda: goal_handle.is_cancel_requested or not self.context.ok(),
+                callback=feedback,
+                on_stop="best",
+                may_execute=lambda: not goal_handle.is_cancel_requested,
+            )
+            result.cancelled = stopped or goal_handle.is_cancel_requested
+            if goal_handle.is_cancel_requested:
+                goal_handle.canceled()
+            elif result.error_code == int(ResultCode.SUCCESS) and not stopped:
+                goal_handle.succeed()
+            else:
+                goal_handle.abort()
+        except Exception as error:  # nothing escapes into the executor
+            conv.fill_error(result, ResultCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}")
+            self.get_logger().error(f"internal error in optimize_trajectory: {error!r}")
+            with contextlib.suppress(Exception):
+                goal_handle.abort()
+        finally:
+            with self._goal_lock:
+                self._active_goals -= 1
+        return result
+
+    def _serve(
+        self,
+        request: Any,
+        response: Any,
+        *,
+        should_stop: Callable[[], bool],
+        callback: Callable[[Progress], None] | None = None,
+        on_stop: str = "raise",
+        may_execute: Callable[[], bool] = lambda: True,
+    ) -> bool:
+        """The one code path of the service and the action: request message in, plan(),
+        response (or result) message filled, the trajectory published if asked and allowed.
+        Returns True if should_stop ended the plan early (on_stop 'best': the best so far,
+        never executed)."""
         began = time.perf_counter()
         config = self._config  # one consistent snapshot for the whole request
         try:
@@ -213,11 +304,13 @@ class PlannerNode(Node):
                 conv.request_from_msg(request, latest),
                 config,
                 evaluator=self.sim_evaluator,
-                # A node shutting down stops a long (sim) plan at its next iteration.
-                should_stop=lambda: not self.context.ok(),
+                should_stop=should_stop,
+                callback=callback,
+                on_stop=on_stop,
             )
             conv.fill_response(response, result)
-            if request.execute:
+            execute = request.execute and not result.cancelled and may_execute()
+            if execute:
                 if result.fitness_source == "sim":
                     # The trials left the arms frozen at some candidate's end: put them back
                     # at the start, at rest and paced, before the real move.
@@ -227,8 +320,11 @@ class PlannerNode(Node):
                 f"planned {result.motion}/{result.profile}/{result.optimizer}: "
                 f"{result.duration:.3f} s, fitness {result.fitness:.4g} "
                 f"(baseline {result.baseline_fitness:.4g}), {result.evaluations} evaluations, "
-                f"{1000 * result.planning_time:.1f} ms{', executing' if request.execute else ''}"
+                f"{1000 * result.planning_time:.1f} ms"
+                + (", cancelled: best so far, not executed" if result.cancelled else "")
+                + (", executing" if execute else "")
             )
+            return result.cancelled
         except PlanningError as error:
             message = error.message
             if error.code == ResultCode.SIMULATOR_UNAVAILABLE:
@@ -244,7 +340,7 @@ class PlannerNode(Node):
                 time.perf_counter() - began,
             )
             self.get_logger().error(f"internal error while planning: {error!r}")
-        return response
+        return False
 
 
 def main(args: list[str] | None = None) -> int:
@@ -252,8 +348,9 @@ def main(args: list[str] | None = None) -> int:
     node: PlannerNode | None = None
     try:
         node = PlannerNode()
-        # Service requests (reentrant); the arms and the joint states have threads of their own.
-        executor = MultiThreadedExecutor(num_threads=4)
+        # Service requests and goals (reentrant); the arms and the joint states have threads
+        # of their own. A thread per allowed goal, so admitted goals never queue.
+        executor = MultiThreadedExecutor(num_threads=node.max_goals + SPARE_THREADS)
         executor.add_node(node)
         executor.spin()
     except (cfg.ConfigError, ParameterException) as error:

@@ -11,11 +11,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+from arm_traj_interfaces.action import OptimizeTrajectory
 from builtin_interfaces.msg import Duration, Time
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from .planner import PlanRequest, PlanResult, ResultCode
+from .planner import PlanRequest, PlanResult, Progress, ResultCode
 from .trajectory import Samples
 
 NANOSECONDS = 1_000_000_000
@@ -128,6 +129,43 @@ def fill_response(response: Any, result: PlanResult) -> Any:
     response.evaluations = int(result.evaluations)
     response.planning_time = float(result.planning_time)
     return response
+
+
+def request_to_msg(request: PlanRequest, message: Any) -> Any:
+    """Fill a PlanTrajectory request or an OptimizeTrajectory goal (the same fields) from a
+    core PlanRequest: the inverse of :func:`request_from_msg` (empty start stays empty)."""
+    for name in message.get_fields_and_field_types():
+        if name == "execute":
+            continue
+        value = getattr(request, name)
+        if isinstance(value, str | bool):
+            setattr(message, name, value)
+        elif isinstance(value, int) and name == "seed":
+            setattr(message, name, int(value))
+        elif isinstance(value, float | int):
+            setattr(message, name, float(value))
+        else:
+            kind = message.get_fields_and_field_types()[name]
+            items = list(value)
+            setattr(
+                message,
+                name,
+                [str(v) for v in items] if "string" in kind else [float(v) for v in items],
+            )
+    return message
+
+
+def feedback_msg(progress: Progress) -> Any:
+    """The OptimizeTrajectory feedback of one optimiser iteration."""
+    message = OptimizeTrajectory.Feedback()
+    message.iteration = int(progress.iteration)
+    message.iterations = int(progress.iterations)
+    message.evaluations = int(progress.evaluations)
+    message.best_fitness = float(progress.best_fitness)
+    message.baseline_fitness = float(progress.baseline_fitness)
+    message.elapsed = float(progress.elapsed)
+    message.estimated_time_left = float(progress.time_left)
+    return message
 
 
 def fill_error(response: Any, code: ResultCode, message: str, planning_time: float = 0.0) -> Any:

@@ -47,7 +47,7 @@ from trajectory_msgs.msg import JointTrajectory
 from . import ros_conversions as conv
 from .drained_subscriptions import DrainedSubscriptions
 from .measurement import Recording, measure
-from .objectives import Measurement
+from .objectives import Measurement, unmeasured
 from .planner import SimulatorUnavailable
 from .trajectory import sample
 
@@ -407,7 +407,12 @@ class SimEvaluator:
     def configure(self, timeout: float, settle_time: float, sample_rate_hz: float) -> None:
         self.timeout, self.settle_time, self.sample_rate_hz = timeout, settle_time, sample_rate_hz
 
-    def __call__(self, trajectories: Sequence[Any]) -> list[Measurement]:
+    def __call__(
+        self, trajectories: Sequence[Any], should_stop: Callable[[], bool] | None = None
+    ) -> list[Measurement]:
+        """One Measurement per trajectory, in order. should_stop is polled before each
+        candidate starts (a cancel waits for at most the trial in flight per arm); the
+        candidates it skips get objectives.unmeasured()."""
         if not trajectories:
             return []
         if not self.channels:
@@ -428,6 +433,8 @@ class SimEvaluator:
                 upcoming = self._prepare(trajectories[indices[0]])
                 pending: tuple[int, _Prepared, Recording] | None = None
                 for position, index in enumerate(indices):
+                    if should_stop is not None and should_stop():
+                        break
                     current = upcoming
                     channel.start(
                         current.message, current.start, current.duration, settle_time, timeout
@@ -445,7 +452,8 @@ class SimEvaluator:
         futures = [self._pool.submit(work, i) for i, job in jobs.items() if job]
         for future in futures:
             future.result()  # re-raises SimulatorUnavailable from a worker
-        return [result for result in results if result is not None]
+        joints = len(self.joint_names)
+        return [unmeasured(joints) if result is None else result for result in results]
 
     def _prepare(self, trajectory: Any) -> _Prepared:
         samples = sample(trajectory, self.sample_rate_hz)

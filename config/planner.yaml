@@ -43,3 +43,4 @@
     sim_settle_time: 1.0         # s recorded after each candidate, for residual vibration
     sim_filter_cutoff_hz: 20.0   # zero-phase low-pass of measured accelerations
     sim_search_radius: 0.05      # fitness sim: search +-5 % of the box around the best seed
+    action_max_goals: 2          # optimize_trajectory goals planned at once; more are rejected

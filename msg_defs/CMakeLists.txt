@@ -3,13 +3,15 @@ project(arm_traj_interfaces)
 
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
+find_package(action_msgs REQUIRED)
 find_package(builtin_interfaces REQUIRED)
 find_package(trajectory_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/PlanTrajectory.srv"
   "srv/ResetArm.srv"
-  DEPENDENCIES builtin_interfaces trajectory_msgs
+  "action/OptimizeTrajectory.action"
+  DEPENDENCIES action_msgs builtin_interfaces trajectory_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

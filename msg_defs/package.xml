@@ -3,13 +3,14 @@
 <package format="3">
   <name>arm_traj_interfaces</name>
   <version>0.1.0</version>
-  <description>Interfaces of arm_traj_planner: the PlanTrajectory service.</description>
+  <description>Interfaces of arm_traj_planner: the PlanTrajectory service and the OptimizeTrajectory action.</description>
   <maintainer email="dev@example.com">arm_traj_planner developers</maintainer>
   <license>Apache-2.0</license>
 
   <buildtool_depend>ament_cmake</buildtool_depend>
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
 
+  <depend>action_msgs</depend>
   <depend>builtin_interfaces</depend>
   <depend>trajectory_msgs</depend>
 
