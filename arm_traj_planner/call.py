@@ -106,6 +106,7 @@ class ActionOutcome:
     cancelled: bool = False
     rejected: bool = False
     feedback: list[tuple[float, Any]] = field(default_factory=list)
+    cancel_latency: float | None = None
 
 
 class OptimizeCaller:
@@ -124,10 +125,11 @@ class OptimizeCaller:
         goal: Any,
         timeout: float,
         on_feedback: Callable[[Any], None] | None = None,
-        cancel_after: float | None = None,
+        cancel_when: threading.Event | None = None,
     ) -> ActionOutcome:
-        """Send the goal and wait for its result. Ctrl-C (KeyboardInterrupt in this thread)
-        or ``cancel_after`` s after acceptance cancels it and waits for the best-so-far."""
+        """Send the goal and wait up to ``timeout`` s for its result. Ctrl-C (KeyboardInterrupt
+        in this thread) or ``cancel_when`` being set cancels it and waits for the best plan so
+        far (``cancel_latency``: s from sending the cancel to the result)."""
         outcome = ActionOutcome()
 
         def feedback(message: Any) -> None:
@@ -136,24 +138,26 @@ class OptimizeCaller:
                 on_feedback(message.feedback)
 
         accepted = threading.Event()
+        finished = threading.Event()
+        deadline = time.monotonic() + timeout
         goal_future = self.client.send_goal_async(goal, feedback_callback=feedback)
         goal_future.add_done_callback(lambda _future: accepted.set())
-        handle = None
+        handle: Any = None
+        result_future: Any = None
         try:
             if not accepted.wait(timeout):
-                raise TimeoutError("the planner did not answer the goal")
+                raise TimeoutError(f"the planner did not answer the goal within {timeout} s")
             handle = goal_future.result()
             if handle is None or not handle.accepted:
                 outcome.rejected = True
                 return outcome
-            finished = threading.Event()
             result_future = handle.get_result_async()
             result_future.add_done_callback(lambda _future: finished.set())
-            wait = timeout if cancel_after is None else min(timeout, cancel_after)
-            if not finished.wait(wait):
-                if cancel_after is None:
+            while not finished.wait(0.05):
+                if cancel_when is not None and cancel_when.is_set():
+                    raise KeyboardInterrupt  # a deliberate cancel: the same path as Ctrl-C
+                if time.monotonic() > deadline:
                     raise TimeoutError(f"no result within {timeout} s")
-                raise KeyboardInterrupt  # the caller's deliberate cancel: same path as Ctrl-C
         except KeyboardInterrupt:
             outcome.cancelled = True
             if handle is None:  # Ctrl-C before the goal was accepted: wait for it, briefly
@@ -161,12 +165,14 @@ class OptimizeCaller:
                     handle = goal_future.result()
                 if handle is None or not handle.accepted:
                     return outcome
-            finished = threading.Event()
-            result_future = handle.get_result_async()
-            result_future.add_done_callback(lambda _future: finished.set())
+            if result_future is None:
+                result_future = handle.get_result_async()
+                result_future.add_done_callback(lambda _future: finished.set())
+            sent = time.monotonic()
             handle.cancel_goal_async()
             if not finished.wait(CANCEL_WAIT_S):
                 return outcome
+            outcome.cancel_latency = time.monotonic() - sent
         wrapped = result_future.result()
         outcome.result = None if wrapped is None else wrapped.result
         if outcome.result is not None:

@@ -42,3 +42,17 @@ def test_feedback_says_how_far_the_optimiser_is():
         "elapsed",
         "estimated_time_left",
     }
+
+
+def test_goal_lines_are_the_request_lines_comments_and_all():
+    """The source files too, so a field's documented meaning cannot drift either."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent / "msg_defs"
+
+    def fields(text: str) -> list[str]:
+        return [line for line in text.splitlines() if line and not line.startswith("#")]
+
+    request = (root / "srv" / "PlanTrajectory.srv").read_text().split("---\n")[0]
+    goal = (root / "action" / "OptimizeTrajectory.action").read_text().split("---\n")[0]
+    assert fields(goal) == fields(request)
