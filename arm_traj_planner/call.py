@@ -279,12 +279,7 @@ def run_call(arguments: argparse.Namespace, request: PlanRequest) -> int:
         )
     finally:
         bar.close()
-        client.close()
-        # An executor thread still inside spin() when the process exits aborts it
-        # ("terminate called without an active exception"): wait for it to leave.
-        spin_thread = getattr(client, "_thread", None)
-        if spin_thread is not None:
-            spin_thread.join(timeout=2.0)
+        client.close()  # stops and joins its spin thread: no abort at exit
         rclpy.try_shutdown()
 
 
