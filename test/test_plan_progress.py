@@ -17,7 +17,10 @@ from arm_traj_planner.planner import Cancelled, PlanRequest, Progress, plan
 
 START = (0.1, 0.1, 0.05, 0.0)
 GOAL = (0.4, 0.3, 0.15, 1.5708)
-CONFIG = replace(PlannerConfig(), optimizer_particles=5, optimizer_iterations=6)
+# The whole box (no search around the best seed), so every measured candidate is the swarm's.
+CONFIG = replace(
+    PlannerConfig(), optimizer_particles=5, optimizer_iterations=6, sim_search_radius=1.0
+)
 
 
 class CountingEvaluator:
