@@ -5,11 +5,14 @@ node converts the message); :class:`TrajectoryFollower` turns an accepted one in
 (position, velocity, acceleration) at any time.
 
 The rules are those of ros2_controllers' Jazzy branch (4.42.1-1-ged360c97d, read for issue 10)
-with its default parameters: `JointTrajectoryController::validate_trajectory_msg` in
-joint_trajectory_controller/src/joint_trajectory_controller.cpp (lines 1671-1808 there) and the
-interpolation of src/trajectory.cpp (`Trajectory::sample`, `interpolate_between_points`,
-`set_point_before_trajectory_msg`), checked against test/test_trajectory_controller.cpp
+with its default parameters (src/joint_trajectory_controller_parameters.yaml):
+`JointTrajectoryController::validate_trajectory_msg` in
+joint_trajectory_controller/src/joint_trajectory_controller.cpp (lines 1671-1816 of that
+commit), the choice of start state in `update()` (lines 297-314) and src/trajectory.cpp
+(`set_point_before_trajectory_msg` lines 50-74, `Trajectory::sample` 109-254,
+`interpolate_between_points` 256-401), checked against test/test_trajectory_controller.cpp
 (`invalid_message`, `expect_invalid_when_message_with_nonzero_end_velocity_and_when_param_false`).
+Line numbers are cited at each rule below as "jtc.cpp:N" and "trajectory.cpp:N".
 
 | message | JTC | here |
 |---|---|---|
@@ -42,8 +45,8 @@ from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
-# JTC: `fabs(velocity) > std::numeric_limits<float>::epsilon()` rejects the last point
-# (validate_trajectory_msg, allow_nonzero_velocity_at_trajectory_end: false by default).
+# jtc.cpp:1715-1730: `fabs(velocity) > std::numeric_limits<float>::epsilon()` rejects the last
+# point (allow_nonzero_velocity_at_trajectory_end: false by default).
 FINAL_VELOCITY_TOLERANCE = float(np.finfo(np.float32).eps)  # m/s or rad/s
 
 
@@ -86,12 +89,12 @@ def validate(
     if unknown:
         raise TrajectoryRejected(f"unknown joint(s) {unknown}; this arm has {list(known_joints)}")
     missing = [name for name in known_joints if name not in names]
-    if missing:  # JTC: allow_partial_joints_goal is false by default
+    if missing:  # jtc.cpp:1676: allow_partial_joints_goal is false by default
         raise TrajectoryRejected(f"joint(s) {missing} missing: partial goals are not accepted")
     if len(times) == 0:
         raise TrajectoryRejected("the trajectory has no points")
-    # JTC: `!has_effort_command_interface_ && !points[i].effort.empty()` -> reject; this arm
-    # takes position/velocity/acceleration references only.
+    # jtc.cpp:1805-1813: `!has_effort_command_interface_ && !points[i].effort.empty()`
+    # -> reject; this arm takes position/velocity/acceleration references only.
     with_effort = [index for index, row in enumerate(efforts) if len(row)]
     if with_effort:
         raise TrajectoryRejected(
@@ -99,7 +102,8 @@ def validate(
             "interface (joint_trajectory_controller rejects them too)"
         )
     time_array = np.asarray(times, dtype=float)
-    # Stricter than JTC, which accepts a negative first time_from_start (it then starts
+    # Stricter than JTC, which accepts a negative first time_from_start (jtc.cpp:1755 checks
+    # i > 0 only; trajectory.cpp:147 then samples it from a first point in the past: it starts
     # partway into the trajectory): a planner that sends one has a bug worth hearing about.
     if not np.all(np.isfinite(time_array)) or time_array[0] < 0.0:
         raise TrajectoryRejected("time_from_start must be finite and non-negative")
@@ -113,7 +117,8 @@ def validate(
 
     def table(label: str, rows: Sequence[Sequence[float]], required: bool) -> FloatArray | None:
         """(N, J) in the arm's order, zeros where a row is empty (allowed unless required:
-        JTC's validate_trajectory_point_field with allow_empty); None if every row is."""
+        JTC's validate_trajectory_point_field with allow_empty, jtc.cpp:1794-1799 and
+        1652-1668); None if every row is."""
         sizes = [len(row) for row in rows]
         if not required and not sizes:  # an empty list: no point gives any
             return None
@@ -147,7 +152,7 @@ def validate(
 
     velocity_given, acceleration_given = given(velocities), given(accelerations)
     lone = np.flatnonzero(acceleration_given & ~velocity_given)
-    if lone.size:  # JTC has no spline for it and would command position 0: stricter here
+    if lone.size:  # trajectory.cpp:315-401 has no branch for it (position 0): stricter here
         raise TrajectoryRejected(
             f"point {int(lone[0])} has accelerations but no velocities: give both or neither"
         )
@@ -184,7 +189,8 @@ def start_state(
     desired: tuple[FloatArray, FloatArray, FloatArray],
     interpolate_from_desired_state: bool = False,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The state a new trajectory is interpolated from, as JTC's update() picks it.
+    """The state a new trajectory is interpolated from, as JTC's update() picks it
+    (jtc.cpp:297-314).
 
     measured: (positions, velocities) of the arm; desired: the reference it was following.
     JTC's default (interpolate_from_desired_state: false) takes the measured state, without
@@ -215,11 +221,11 @@ def _segment_coefficients(
     p1, v1, a1 = end
     T = np.where(durations > 0.0, durations, 1.0)[:, None]
     zeros = np.zeros_like(p0)
-    # quintic (JTC's coefficients[0..5] for has_velocity && has_accel)
+    # quintic (trajectory.cpp:365-400, has_velocity && has_accel)
     q3 = (20 * (p1 - p0) - (8 * v1 + 12 * v0) * T - (3 * a0 - a1) * T**2) / (2 * T**3)
     q4 = (30 * (p0 - p1) + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T**2) / (2 * T**4)
     q5 = (12 * (p1 - p0) - 6 * (v1 + v0) * T - (a0 - a1) * T**2) / (2 * T**5)
-    # cubic (has_velocity && !has_accel)
+    # cubic (trajectory.cpp:334-364, has_velocity && !has_accel); linear: 315-333
     k2 = (3 * (p1 - p0) - (2 * v0 + v1) * T) / T**2
     k3 = (2 * (p0 - p1) + (v0 + v1) * T) / T**3
     quintic = np.stack([p0, v0, a0 / 2.0, q3, q4, q5], axis=1)
@@ -257,8 +263,9 @@ class TrajectoryFollower:
         has_velocity = points.velocity_given
         has_acceleration = points.acceleration_given
         if initial_offset < points.times[0]:
-            # JTC's point before the message: velocities always (measured or commanded),
-            # accelerations when the first point has them (zero if measured).
+            # JTC's point before the message (trajectory.cpp:50-74): velocities always
+            # (measured or commanded), accelerations when the first point has them (zero if
+            # measured); interpolated up to the first point (trajectory.cpp:147-168).
             self._knot_times = np.concatenate([[initial_offset], points.times])
             self._knot_positions = np.vstack([initial[0], points.positions])
             self._knot_velocities = np.vstack([initial[1], velocities])
@@ -270,8 +277,8 @@ class TrajectoryFollower:
             self._knot_positions = points.positions
             self._knot_velocities = velocities
             self._knot_accelerations = accelerations
-        # Each segment's degree from what both of its ends give (JTC's has_velocity and
-        # has_accel in interpolate_between_points).
+        # Each segment's degree from what both of its ends give (trajectory.cpp:279-280:
+        # has_velocity and has_accel need both ends).
         both_v = has_velocity[:-1] & has_velocity[1:]
         both_a = has_acceleration[:-1] & has_acceleration[1:]
         self.degrees = np.where(both_v & both_a, QUINTIC, np.where(both_v, CUBIC, LINEAR))
