@@ -18,7 +18,13 @@ ROOT = Path(__file__).resolve().parent.parent
 SCANNED = ("arm_traj_planner", "sim_bridge", "launch")
 OWN = {"arm_traj_planner", "sim_bridge"}
 # Python modules that are not ROS packages: their rosdep keys.
-ROSDEP_KEYS = {"numpy": "python3-numpy", "yaml": "python3-yaml", "pybullet": "python3-pybullet"}
+ROSDEP_KEYS = {
+    "numpy": "python3-numpy",
+    "yaml": "python3-yaml",
+    "pybullet": "python3-pybullet",
+    "tqdm": "python3-tqdm",
+    "matplotlib": "python3-matplotlib",
+}
 
 
 def imported_modules() -> dict[str, set[str]]:
