@@ -22,6 +22,7 @@ PROFILES = ("scurve", "trapezoid", "cycloidal")
 OPTIMIZERS = ("rtppso", "rtppso_literal", "pso", "ga", "analytic", "none")
 FITNESSES = ("model", "sim")
 TRIAL_RESETS = ("reset", "return_move")
+TRIAL_TRANSPORTS = ("record", "stream")
 OBJECTIVES = (
     "peak_accel_normalized",
     "peak_accel",
@@ -248,6 +249,14 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         choices=TRIAL_RESETS,
     ),
     ParameterSpec(
+        "trial_transport",
+        "record",
+        "How a trial's measurements travel with trial_reset 'reset': 'record' (one run_trial "
+        "call per candidate, the whole recording in its reply: a few messages per trial) or "
+        "'stream' (the sensor topics, ~880 messages per trial). return_move always streams.",
+        choices=TRIAL_TRANSPORTS,
+    ),
+    ParameterSpec(
         "sim_timeout",
         5.0,
         "s an arm may take to answer before a request fails SIMULATOR_UNAVAILABLE.",
@@ -363,6 +372,7 @@ class PlannerConfig:
     optimizer_separable: bool = True
     sim_namespaces: tuple[str, ...] = ("/",)
     trial_reset: str = "reset"
+    trial_transport: str = "record"
     sim_timeout: float = 5.0
     sim_settle_time: float = 1.0
     sim_filter_cutoff_hz: float = 20.0

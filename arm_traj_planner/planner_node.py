@@ -133,6 +133,7 @@ class PlannerNode(Node):
             sample_rate_hz=self._config.sample_rate_hz,
             filter_cutoff_hz=self._config.sim_filter_cutoff_hz,
             return_move=self._return_move if self._config.trial_reset == "return_move" else None,
+            transport=self._config.trial_transport,
         )
         self.create_service(
             PlanTrajectory,
@@ -196,7 +197,7 @@ class PlannerNode(Node):
             new_config = cfg.build_config(values)
         except cfg.ConfigError as error:
             return SetParametersResult(successful=False, reason=str(error))
-        for fixed in ("sim_namespaces", "trial_reset", "action_max_goals"):
+        for fixed in ("sim_namespaces", "trial_reset", "trial_transport", "action_max_goals"):
             if getattr(new_config, fixed) != getattr(self._config, fixed):
                 return SetParametersResult(
                     successful=False, reason=f"{fixed} is fixed at start-up; restart the node"

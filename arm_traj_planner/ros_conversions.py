@@ -8,14 +8,18 @@ velocity 0) and REP 145 for sensor_msgs/Imu.
 
 from __future__ import annotations
 
+import array
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
 from arm_traj_interfaces.action import OptimizeTrajectory
+from arm_traj_interfaces.msg import TrialRecord
 from builtin_interfaces.msg import Duration, Time
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from .measurement import Recording
 from .planner import PlanRequest, PlanResult, Progress, ResultCode
 from .trajectory import Samples
 
@@ -39,6 +43,95 @@ def time_seconds(stamp: Time) -> float:
 def time_msg(seconds: float) -> Time:
     total = round(seconds * NANOSECONDS)
     return Time(sec=total // NANOSECONDS, nanosec=total % NANOSECONDS)
+
+
+def time_msg_ns(nanoseconds: int) -> Time:
+    """A stamp of an integer count of ns (no float rounding on the way)."""
+    return Time(sec=nanoseconds // NANOSECONDS, nanosec=nanoseconds % NANOSECONDS)
+
+
+def stamp_ns(stamp: Time) -> int:
+    """A stamp as an integer count of ns."""
+    return int(stamp.sec) * NANOSECONDS + int(stamp.nanosec)
+
+
+def _doubles(values: Any) -> array.array:
+    # array.array is what the generated setters take without checking element by element.
+    return array.array("d", np.ascontiguousarray(values, dtype=np.float64).tobytes())
+
+
+def _int64s(values: Any) -> array.array:
+    return array.array("q", np.ascontiguousarray(values, dtype=np.int64).tobytes())
+
+
+def trial_record_msg(
+    samples: Any,
+    stamps_ns: tuple[Any, Any, Any],
+    start_ns: int,
+    physics_rate_hz: float,
+    joint_names: Sequence[str],
+) -> TrialRecord:
+    """A TrialRecord of a trial's samples (a sim_bridge.gantry_sim.TrialSamples) whose
+    joint, IMU and payload samples carry the stamps ``stamps_ns`` (int ns arrays)."""
+    record = TrialRecord()
+    record.start = time_msg_ns(start_ns)
+    record.physics_rate_hz = float(physics_rate_hz)
+    record.joint_names = list(joint_names)
+    record.joint_stamps = _int64s(stamps_ns[0])
+    record.joint_positions = _doubles(samples.joint_positions)
+    record.joint_velocities = _doubles(samples.joint_velocities)
+    record.joint_efforts = _doubles(samples.joint_efforts)
+    record.imu_stamps = _int64s(stamps_ns[1])
+    record.imu_orientation = _doubles(samples.imu_orientation_xyzw)
+    record.imu_angular_velocity = _doubles(samples.imu_angular_velocity)
+    record.imu_linear_acceleration = _doubles(samples.imu_linear_acceleration)
+    record.payload_stamps = _int64s(stamps_ns[2])
+    record.payload_displacement = _doubles(samples.payload_displacement)
+    return record
+
+
+def seconds_since(stamps_ns: Any, start_ns: int) -> Any:
+    """Stamps (ns) as s since ``start_ns``: one formula for the streams and the records, so a
+    sample has the same time whichever way it travelled."""
+    return (np.asarray(stamps_ns, dtype=np.int64) - start_ns) * 1e-9
+
+
+def recording_from_trial_record(record: TrialRecord, joint_names: Sequence[str]) -> Recording:
+    """The Recording of a TrialRecord, times from its start, joints in ``joint_names`` order.
+
+    Raises ValueError if the record lacks a joint or its arrays do not fit together."""
+    names = list(record.joint_names)
+    missing = [name for name in joint_names if name not in names]
+    if missing:
+        raise ValueError(f"trial record has no joint(s) {missing} (it has {names})")
+    order = [names.index(name) for name in joint_names]
+    start_ns = stamp_ns(record.start)
+
+    def table(values: Any, rows: int, width: int, label: str) -> Any:
+        data = np.frombuffer(values, dtype=np.float64) if len(values) else np.zeros(0)
+        if data.size != rows * width:
+            raise ValueError(f"trial record: {label} has {data.size} values, not {rows} x {width}")
+        return data.reshape(rows, width)
+
+    joints, imu, payload = (
+        len(record.joint_stamps),
+        len(record.imu_stamps),
+        len(record.payload_stamps),
+    )
+    return Recording(
+        joint_times=seconds_since(record.joint_stamps, start_ns),
+        joint_positions=table(record.joint_positions, joints, len(names), "joint_positions")[
+            :, order
+        ],
+        imu_times=seconds_since(record.imu_stamps, start_ns),
+        imu_linear_acceleration=table(
+            record.imu_linear_acceleration, imu, 3, "imu_linear_acceleration"
+        ),
+        imu_angular_velocity=table(record.imu_angular_velocity, imu, 3, "imu_angular_velocity"),
+        imu_orientation_xyzw=table(record.imu_orientation, imu, 4, "imu_orientation"),
+        payload_times=seconds_since(record.payload_stamps, start_ns),
+        payload_displacement=table(record.payload_displacement, payload, 2, "payload_displacement"),
+    )
 
 
 def trajectory_to_msg(joint_names: Sequence[str], samples: Samples) -> JointTrajectory:

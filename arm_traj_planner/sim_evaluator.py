@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from arm_traj_interfaces.srv import ResetArm
+from arm_traj_interfaces.srv import ResetArm, RunTrial
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.executors import SingleThreadedExecutor
@@ -85,6 +85,19 @@ class _Buffers:
     payload: list[tuple[float, float]] = field(default_factory=list)
 
 
+def _drop_before(buffers: _Buffers, start_ns: int) -> None:
+    """Drop the samples stamped before ``start_ns`` (they belong to what ran before)."""
+    for times, *values in (
+        (buffers.joint_times, buffers.joint_positions),
+        (buffers.imu_times, buffers.imu_acceleration, buffers.imu_rate, buffers.imu_orientation),
+        (buffers.payload_times, buffers.payload),
+    ):
+        keep = [i for i, stamp in enumerate(times) if stamp >= start_ns]
+        if len(keep) != len(times):
+            for column in (times, *values):
+                column[:] = [column[i] for i in keep]
+
+
 class SamplesLost(Exception):
     """A trial's recording has gaps (the transport dropped messages)."""
 
@@ -105,9 +118,21 @@ class SimChannel:
         joint_names: Sequence[str],
         index: int,
         return_move: ReturnMove | None = None,
+        transport: str = "stream",
     ) -> None:
         self.namespace = namespace
         self.return_move = return_move
+        # 'record': a trial is one run_trial call answered with its whole recording;
+        # 'stream': a trial reset, the trajectory, and the sensor topics. An arm without a
+        # reset (return_move) has only the streams.
+        if transport not in ("record", "stream"):
+            raise ValueError(f"transport must be 'record' or 'stream', got {transport!r}")
+        self.transport = "stream" if return_move is not None else transport
+        # Also collect the streams of a record trial (RunTrial.stream), into last_streamed:
+        # for checking that both ways give the same Recording.
+        self.stream_records = False
+        self.last_streamed: Recording | None = None
+        self._trial: tuple[Any, threading.Event] | None = None  # (future, answered)
         self._latest: tuple[int, list[float]] | None = None  # (stamp ns, positions)
         self._latest_event = threading.Event()
         self.joint_names = list(joint_names)
@@ -125,6 +150,7 @@ class SimChannel:
         }
         self.io_node = Node(f"{node.get_name()}_arm_{index}_io", **options)
         self._reset = self.io_node.create_client(ResetArm, _name(namespace, "reset"))
+        self._run_trial = self.io_node.create_client(RunTrial, _name(namespace, "run_trial"))
         self._publisher = self.io_node.create_publisher(
             JointTrajectory, _name(namespace, TRAJECTORY_TOPIC), RELIABLE
         )
@@ -206,6 +232,8 @@ class SimChannel:
 
     # -- one run (worker thread) --------------------------------------------------------------
     def available(self) -> bool:
+        if self.transport == "record":
+            return self._run_trial.service_is_ready()
         return self._reset.service_is_ready()
 
     def reset(
@@ -246,6 +274,9 @@ class SimChannel:
         returns once the candidate is on its way."""
         if self.return_move is not None:
             self._start_after_return_move(message, start, duration, settle_time, timeout)
+            return
+        if self.transport == "record":
+            self._start_record(message, start, settle_time, timeout)
             return
         response = self.reset(start, trial=True, settle_time=settle_time, timeout=timeout)
         # Stamp 0 = start on receipt, which for a frozen trial arm is its reset time.
@@ -303,11 +334,74 @@ class SimChannel:
         start_ns = stamp_ns + round(START_LEAD_S * 1e9)
         self._send(message, start_ns, duration + settle_time, stamp_ns=start_ns)
 
+    def _start_record(
+        self,
+        message: JointTrajectory,
+        start: Sequence[float],
+        settle_time: float,
+        timeout: float,
+    ) -> None:
+        """Send the trial as one run_trial request; finish() waits for its reply."""
+        if not self._run_trial.service_is_ready() and not self._run_trial.wait_for_service(
+            timeout_sec=min(timeout, 1.0)
+        ):
+            raise SimulatorUnavailable(
+                f"simulated arm '{self.label}' has no run_trial service (trial_transport "
+                "'record'); an arm without it needs trial_transport 'stream'"
+            )
+        request = RunTrial.Request()
+        request.positions = [float(v) for v in start]
+        request.trajectory = message
+        request.settle_time = float(settle_time)
+        request.stream = self.stream_records
+        if self.stream_records:  # collect the streams too, from whatever comes next
+            with self._lock:
+                self._buffers = _Buffers()
+                self._window_ns = (0, 2**62)
+                self._done.clear()
+        answered = threading.Event()
+        future = self._run_trial.call_async(request)
+        future.add_done_callback(lambda _future: answered.set())
+        self._trial = (future, answered)
+
+    def _finish_record(self, wait: float) -> Recording:
+        assert self._trial is not None
+        (future, answered), self._trial = self._trial, None
+        if not answered.wait(wait):
+            self._run_trial.remove_pending_request(future)
+            raise SimulatorUnavailable(
+                f"simulated arm '{self.label}' did not answer a trial within {wait:.3g} s"
+            )
+        response = future.result()
+        if response is None or not response.success:
+            reason = "no response" if response is None else response.message
+            raise SimulatorUnavailable(f"simulated arm '{self.label}' refused a trial: {reason}")
+        record = response.record
+        try:
+            recording = conv.recording_from_trial_record(record, self.joint_names)
+        except ValueError as error:
+            raise SimulatorUnavailable(f"simulated arm '{self.label}': {error}") from None
+        if self.stream_records:
+            start_ns, end_ns = conv.stamp_ns(record.start), int(record.joint_stamps[-1])
+            with self._lock:
+                self._window_ns = (start_ns, end_ns)
+                if self._buffers is not None and any(
+                    stamp >= end_ns for stamp in self._buffers.joint_times
+                ):
+                    self._done.set()
+            self.last_streamed = self._finish_streams(wait)
+        return recording
+
     def finish(self, wait: float) -> Recording:
         """Wait up to ``wait`` s for the running trial to end; its Recording.
 
         Raises SimulatorUnavailable if it does not end, SamplesLost if the IMU stream has
         gaps."""
+        if self._trial is not None:
+            return self._finish_record(wait)
+        return self._finish_streams(wait)
+
+    def _finish_streams(self, wait: float) -> Recording:
         finished = self._done.wait(wait)
         with self._lock:
             buffers, self._buffers = self._buffers, None
@@ -317,9 +411,10 @@ class SimChannel:
                 f"simulated arm '{self.label}' stopped answering during a trial "
                 f"(no joint state past the move within {wait:.3g} s)"
             )
+        _drop_before(buffers, start_ns)
 
         def seconds(stamps: list[int]) -> np.ndarray:
-            return (np.asarray(stamps, dtype=np.int64) - start_ns) * 1e-9
+            return conv.seconds_since(stamps, start_ns)
 
         imu_times = seconds(buffers.imu_times)
         if imu_times.size >= 3:
@@ -374,7 +469,9 @@ class SimEvaluator:
     """Evaluator of the planner core that measures candidates on one or more arms.
 
     return_move: None to put each arm at a candidate's start with the sim's trial reset; a
-    ReturnMove (current, start) -> (JointTrajectory, duration s) for arms without a reset."""
+    ReturnMove (current, start) -> (JointTrajectory, duration s) for arms without a reset.
+    transport: with a trial reset, 'record' (one run_trial call per candidate, the recording
+    in its reply) or 'stream' (a reset, the trajectory topic and the sensor topics)."""
 
     def __init__(
         self,
@@ -386,9 +483,10 @@ class SimEvaluator:
         sample_rate_hz: float,
         filter_cutoff_hz: float,
         return_move: ReturnMove | None = None,
+        transport: str = "record",
     ) -> None:
         self.channels = [
-            SimChannel(node, namespace, joint_names, index, return_move)
+            SimChannel(node, namespace, joint_names, index, return_move, transport)
             for index, namespace in enumerate(namespaces)
         ]
         self.joint_names = list(joint_names)

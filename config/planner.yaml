@@ -39,6 +39,7 @@
     # fitness: sim - candidates are measured on the arms in these namespaces, in parallel.
     sim_namespaces: ["/"]
     trial_reset: reset           # 'reset' (sim, faster than real time) or 'return_move' (real arm)
+    trial_transport: record      # with reset: 'record' (one reply per trial) or 'stream' (topics)
     sim_timeout: 5.0             # s an arm may stay silent before SIMULATOR_UNAVAILABLE
     sim_settle_time: 1.0         # s recorded after each candidate, for residual vibration
     sim_filter_cutoff_hz: 20.0   # zero-phase low-pass of measured accelerations

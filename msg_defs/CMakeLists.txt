@@ -8,8 +8,10 @@ find_package(builtin_interfaces REQUIRED)
 find_package(trajectory_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/TrialRecord.msg"
   "srv/PlanTrajectory.srv"
   "srv/ResetArm.srv"
+  "srv/RunTrial.srv"
   "action/OptimizeTrajectory.action"
   DEPENDENCIES action_msgs builtin_interfaces trajectory_msgs
 )

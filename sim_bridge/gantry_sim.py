@@ -834,6 +834,11 @@ class GantrySim:
         return self._dt
 
     @property
+    def steps(self) -> int:
+        """Physics steps since the last reset (``state.time`` is ``steps * time_step_s``)."""
+        return self._step_count
+
+    @property
     def physics_client_id(self) -> int:
         """This instance's PyBullet client id (for inspection; do not reset it externally)."""
         return self._require_client()

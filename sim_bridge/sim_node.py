@@ -29,6 +29,7 @@ step, so a subscriber that has the step's joint state has also been sent its IMU
 
 from __future__ import annotations
 
+import math
 import sys
 import threading
 import time
@@ -36,7 +37,7 @@ from typing import Any
 
 import numpy as np
 import rclpy
-from arm_traj_interfaces.srv import ResetArm
+from arm_traj_interfaces.srv import ResetArm, RunTrial
 from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
@@ -163,7 +164,9 @@ class SimNode(Node):
         self._follower: TrajectoryFollower | None = None
         self._hold = (np.array(initial), np.zeros(4), np.zeros(4))
         self._time_base = 0.0  # sim time of the last reset, so stamps never go backwards
-        self._epoch = time.time()  # wall time at sim time 0: stamps read like ROS time
+        self._time_base_ns = 0  # the same in integer ns, for the stamps
+        self._epoch_ns = time.time_ns()  # wall time at sim time 0: stamps read like ROS time
+        self._epoch = self._epoch_ns * 1e-9
         self._steps = 0
         self._trial_steps = 0  # steps since the running trial started (its sample phase)
         self._frozen = False  # a trial reset waits for its trajectory without stepping
@@ -196,6 +199,7 @@ class SimNode(Node):
             callback_group=group,
         )
         self.create_service(ResetArm, "reset", self._on_reset, callback_group=group)
+        self.create_service(RunTrial, "run_trial", self._on_run_trial, callback_group=group)
 
         # Another arm publishing this arm's topics (a second bring-up in this ROS domain)
         # spoils every trial: say so while starting up, when discovery has had a moment.
@@ -217,8 +221,13 @@ class SimNode(Node):
         """Simulated seconds since the node started (monotonic across resets)."""
         return self._time_base + self.sim.state.time
 
-    def _stamp(self, sim_time: float | None = None) -> Any:
-        return conv.time_msg(self._epoch + (self.sim_time() if sim_time is None else sim_time))
+    def _stamp_ns(self) -> int:
+        """The sim clock now as a stamp, ns. Summed in integers, so the stamps of a trial
+        relative to its start depend on its step count only, not on how long the node ran."""
+        return self._epoch_ns + self._time_base_ns + round(self.sim.state.time * 1e9)
+
+    def _stamp(self) -> Any:
+        return conv.time_msg_ns(self._stamp_ns())
 
     def _current_reference(self, now: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if self._follower is None:
@@ -288,7 +297,7 @@ class SimNode(Node):
             if not 0.0 <= settle_time <= 60.0:
                 raise ValueError(f"settle_time must be in [0, 60] s, got {settle_time}")
             with self._lock:
-                self._time_base += self.sim.state.time
+                self._advance_time_base()
                 self.sim.reset(positions)
                 self._settle_at(positions)
                 self._follower = None
@@ -302,6 +311,88 @@ class SimNode(Node):
                 self._trial_end = None
                 response.sim_time = self._stamp()
             response.success, response.message = True, "reset"
+        except Exception as error:
+            response.success, response.message = False, str(error)
+        return response
+
+    def _advance_time_base(self) -> None:
+        """Before a reset: the sim clock carries on from here (stamps never go backwards)."""
+        self._time_base += self.sim.state.time
+        self._time_base_ns += round(self.sim.state.time * 1e9)
+
+    def _on_run_trial(self, request: Any, response: Any) -> Any:
+        """A whole trial in this callback: reset, settle, the trajectory as one reference table
+        through GantrySim.run, and the recording in the reply (RunTrial.srv). The physics
+        thread is frozen throughout, as in a trial started by a reset."""
+        try:
+            positions = [float(v) for v in request.positions]
+            if len(positions) != 4:
+                raise ValueError(f"positions needs 4 values, got {len(positions)}")
+            settle_time = float(request.settle_time)
+            if not 0.0 <= settle_time <= 60.0:
+                raise ValueError(f"settle_time must be in [0, 60] s, got {settle_time}")
+            names, times, points_p, points_v, points_a = conv.trajectory_from_msg(
+                request.trajectory
+            )
+            points = validate(
+                self.joint_names,
+                names,
+                times,
+                points_p,
+                points_v,
+                points_a,
+                self.position_min,
+                self.position_max,
+            )
+            with self._lock:
+                self._advance_time_base()
+                self.sim.reset(positions)
+                self._settle_at(positions)
+                self._frozen = True
+                self._unfrozen.clear()
+                self._trial_end = None
+                start = (np.array(positions), np.zeros(4), np.zeros(4))
+                follower = TrajectoryFollower(points, 0.0, start)
+                dt = self.sim.time_step_s
+                # As a streamed trial: steps until the sim time is settle_time past the end.
+                steps = max(1, math.ceil((follower.end_time + settle_time - 1e-9) / dt))
+                table = follower.reference_table(np.arange(steps) * dt)
+                first = self.sim.steps
+                start_ns = self._stamp_ns()
+                streaming = bool(request.stream)
+
+                def publish(step: int, last: bool) -> None:
+                    self._trial_steps = step
+                    self._publish(self.sim.state, self._stamp_ns(), True, last_of_trial=last)
+
+                samples = self.sim.run(
+                    *table,
+                    (self._trial_state_every, self._trial_imu_every, self._trial_payload_every),
+                    publish if streaming else None,
+                )
+                self._steps += steps
+                self._follower = None
+                self._hold = (table[0][-1].copy(), np.zeros(4), np.zeros(4))
+                base_ns = self._epoch_ns + self._time_base_ns
+
+                def stamps(step_numbers: np.ndarray) -> np.ndarray:
+                    # _stamp_ns of those steps, the same arithmetic on arrays
+                    return base_ns + np.round((first + step_numbers) * dt * 1e9).astype(np.int64)
+
+                response.record = conv.trial_record_msg(
+                    samples,
+                    (
+                        stamps(samples.joint_steps),
+                        stamps(samples.imu_steps),
+                        stamps(samples.payload_steps),
+                    ),
+                    start_ns,
+                    self.sim_config.physics_rate_hz,
+                    self.joint_names,
+                )
+            response.success, response.message = True, f"{steps} steps"
+        except TrajectoryRejected as error:
+            response.success, response.message = False, f"trajectory rejected: {error}"
         except Exception as error:
             response.success, response.message = False, str(error)
         return response
@@ -342,13 +433,14 @@ class SimNode(Node):
                 if in_trial:
                     self._trial_steps += 1
                 sim_now = self.sim_time()
+                stamp_ns = self._stamp_ns()
                 trial_over = self._trial_end is not None and sim_now >= self._trial_end - 1e-9
                 if trial_over:
                     self._trial_end = None
                     self._frozen = True
                     self._unfrozen.clear()
             try:
-                self._publish(state, sim_now, in_trial, last_of_trial=trial_over)
+                self._publish(state, stamp_ns, in_trial, last_of_trial=trial_over)
             except Exception as error:
                 # After Ctrl-C rclpy shuts the context down before main() stops this thread:
                 # that is the end of the run, not an error worth a line.
@@ -364,14 +456,15 @@ class SimNode(Node):
                     next_wall = time.monotonic()  # fell behind: do not try to catch up
 
     def _publish(
-        self, state: Any, sim_now: float, in_trial: bool, last_of_trial: bool = False
+        self, state: Any, stamp_ns: int, in_trial: bool, last_of_trial: bool = False
     ) -> None:
         """Publish what is due at this step (rates per simulated second, see the module doc).
 
-        last_of_trial sends every sensor now, so a trial's end is always reported."""
-        seconds, nanoseconds = divmod(round((self._epoch + sim_now) * 1e9), 1_000_000_000)
+        stamp_ns: the step's sim clock (``_stamp_ns``); last_of_trial sends every sensor now,
+        so a trial's end is always reported."""
+        seconds, nanoseconds = divmod(stamp_ns, 1_000_000_000)
         if self._clock_publisher is not None:
-            self._clock_publisher.publish(Clock(clock=conv.time_msg(self._epoch + sim_now)))
+            self._clock_publisher.publish(Clock(clock=conv.time_msg_ns(stamp_ns)))
         if in_trial:
             count = self._trial_steps
             state_due = last_of_trial or count % self._trial_state_every == 0

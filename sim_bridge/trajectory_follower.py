@@ -41,6 +41,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
@@ -319,3 +320,44 @@ class TrajectoryFollower:
         velocity = c1 + s * (2 * c2 + s * (3 * c3 + s * (4 * c4 + s * 5 * c5)))
         acceleration = 2 * c2 + s * (6 * c3 + s * (12 * c4 + s * 20 * c5))
         return position, velocity, acceleration
+
+    def reference_table(self, elapsed: npt.ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`reference` at many times at once, for a trial run as one table.
+
+        ``elapsed``: (N,) s since ``start_time``. Returns (N, J) positions, velocities and
+        accelerations, each row the same values (bit for bit: the same operations on the same
+        numbers) as ``reference(start_time + elapsed[i])`` would give if that sum were exact.
+        """
+        elapsed = np.asarray(elapsed, dtype=float)
+        times = self._knot_times
+        joints = self._knot_positions.shape[1]
+        positions = np.empty((elapsed.size, joints))
+        velocities = np.empty((elapsed.size, joints))
+        accelerations = np.empty((elapsed.size, joints))
+        before = elapsed <= 0.0
+        after = ~before & (elapsed >= times[-1])
+        inside = ~(before | after)
+        positions[before] = self._knot_positions[0]
+        velocities[before] = self._knot_velocities[0]
+        accelerations[before] = self._knot_accelerations[0]
+        positions[after] = self._knot_positions[-1]
+        velocities[after] = 0.0
+        accelerations[after] = 0.0
+        within = elapsed[inside]
+        segment = np.searchsorted(times, within, side="right") - 1
+        # a first point at time 0 makes a zero-length first segment: use the next (as JTC)
+        segment = np.where(times[segment + 1] - times[segment] <= 0.0, segment + 1, segment)
+        t0, t1 = times[segment], times[segment + 1]
+        if self._linear:
+            fraction = ((within - t0) / (t1 - t0))[:, None]
+            p0, p1 = self._knot_positions[segment], self._knot_positions[segment + 1]
+            positions[inside] = p0 + fraction * (p1 - p0)
+            velocities[inside] = (p1 - p0) / (t1 - t0)[:, None]
+            accelerations[inside] = 0.0
+            return positions, velocities, accelerations
+        c0, c1, c2, c3, c4, c5 = np.moveaxis(self._coefficients[segment], 1, 0)
+        s = (within - t0)[:, None]
+        positions[inside] = c0 + s * (c1 + s * (c2 + s * (c3 + s * (c4 + s * c5))))
+        velocities[inside] = c1 + s * (2 * c2 + s * (3 * c3 + s * (4 * c4 + s * 5 * c5)))
+        accelerations[inside] = 2 * c2 + s * (6 * c3 + s * (12 * c4 + s * 20 * c5))
+        return positions, velocities, accelerations
