@@ -343,6 +343,7 @@ class SimNode(Node):
                 points_a,
                 self.position_min,
                 self.position_max,
+                efforts=conv.trajectory_efforts_from_msg(request.trajectory),
             )
             with self._lock:
                 self._advance_time_base()
@@ -351,8 +352,13 @@ class SimNode(Node):
                 self._frozen = True
                 self._unfrozen.clear()
                 self._trial_end = None
-                start = (np.array(positions), np.zeros(4), np.zeros(4))
-                follower = TrajectoryFollower(points, 0.0, start)
+                measured = self.sim.state  # as a streamed trial: JTC's start state
+                initial = start_state(
+                    (measured.positions, measured.velocities),
+                    (np.array(positions), np.zeros(4), np.zeros(4)),
+                    self.interpolate_from_desired_state,
+                )
+                follower = TrajectoryFollower(points, 0.0, initial, initial_time=0.0)
                 dt = self.sim.time_step_s
                 # As a streamed trial: steps until the sim time is settle_time past the end.
                 steps = max(1, math.ceil((follower.end_time + settle_time - 1e-9) / dt))

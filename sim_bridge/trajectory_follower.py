@@ -334,7 +334,7 @@ class TrajectoryFollower:
         positions = np.empty((elapsed.size, joints))
         velocities = np.empty((elapsed.size, joints))
         accelerations = np.empty((elapsed.size, joints))
-        before = elapsed <= 0.0
+        before = elapsed <= times[0]
         after = ~before & (elapsed >= times[-1])
         inside = ~(before | after)
         positions[before] = self._knot_positions[0]
@@ -345,18 +345,8 @@ class TrajectoryFollower:
         accelerations[after] = 0.0
         within = elapsed[inside]
         segment = np.searchsorted(times, within, side="right") - 1
-        # a first point at time 0 makes a zero-length first segment: use the next (as JTC)
-        segment = np.where(times[segment + 1] - times[segment] <= 0.0, segment + 1, segment)
-        t0, t1 = times[segment], times[segment + 1]
-        if self._linear:
-            fraction = ((within - t0) / (t1 - t0))[:, None]
-            p0, p1 = self._knot_positions[segment], self._knot_positions[segment + 1]
-            positions[inside] = p0 + fraction * (p1 - p0)
-            velocities[inside] = (p1 - p0) / (t1 - t0)[:, None]
-            accelerations[inside] = 0.0
-            return positions, velocities, accelerations
+        s = (within - times[segment])[:, None]
         c0, c1, c2, c3, c4, c5 = np.moveaxis(self._coefficients[segment], 1, 0)
-        s = (within - t0)[:, None]
         positions[inside] = c0 + s * (c1 + s * (c2 + s * (c3 + s * (c4 + s * c5))))
         velocities[inside] = c1 + s * (2 * c2 + s * (3 * c3 + s * (4 * c4 + s * 5 * c5)))
         accelerations[inside] = 2 * c2 + s * (6 * c3 + s * (12 * c4 + s * 20 * c5))
