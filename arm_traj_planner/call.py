@@ -13,6 +13,7 @@ did not answer, rejected the goal or the arm did not reach the goal.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import sys
@@ -25,13 +26,17 @@ from typing import Any
 import rclpy
 from arm_traj_interfaces.action import OptimizeTrajectory
 from arm_traj_interfaces.srv import PlanTrajectory
+from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.srv import GetParameters
 from rclpy.action import ActionClient
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from sensor_msgs.msg import Imu, JointState
 
 from . import config as cfg
 from . import ros_conversions as conv
+from .measurement import Recording
 from .planner import PlanRequest, ResultCode
 from .report import summary_table
 
@@ -39,6 +44,7 @@ CALL_EXIT = {"success": 0, "refused": 2, "cancelled": 3, "unreachable": 4}
 GOAL_TOLERANCE = 1e-3  # m or rad: --execute waits until every joint is this close to the end
 CANCEL_WAIT_S = 10.0  # s a cancelled goal may take to return its best plan so far
 EXECUTE_MARGIN_S = 10.0  # s beyond the plan's duration that --execute waits for the arm
+RESIDUAL_WATCH_S = 1.0  # s recorded after an executed move ends, for the payload's residual
 
 
 def _json_number(value: float) -> float | str:
@@ -73,28 +79,175 @@ def response_to_dict(response: Any, cancelled: bool = False) -> dict[str, Any]:
     }
 
 
-def node_limits(
-    node: Node, planner: str, timeout: float = 2.0
-) -> tuple[Sequence[float], Sequence[float], Sequence[float]]:
-    """The running planner's max_velocity, max_acceleration, max_jerk (its parameters), or the
-    defaults of config.py if it does not answer in time."""
-    names = ["max_velocity", "max_acceleration", "max_jerk"]
-    defaults = tuple(cfg.PARAMETER_BY_NAME[name].default for name in names)
+def node_parameters(
+    node: Node, planner: str, names: Sequence[str], timeout: float = 2.0
+) -> dict[str, Any]:
+    """The running planner's values of ``names`` (its get_parameters service); a parameter it
+    does not answer for keeps config.py's default."""
+    values = {name: cfg.PARAMETER_BY_NAME[name].default for name in names}
     client = node.create_client(GetParameters, f"{planner}/get_parameters")
     try:
         if not client.wait_for_service(timeout_sec=timeout):
-            return defaults
+            return values
         done = threading.Event()
-        future = client.call_async(GetParameters.Request(names=names))
+        future = client.call_async(GetParameters.Request(names=list(names)))
         future.add_done_callback(lambda _future: done.set())
         if not done.wait(timeout) or future.result() is None:
-            return defaults
-        values = [list(value.double_array_value) for value in future.result().values]
-        if all(len(v) == cfg.JOINT_COUNT for v in values):
-            return values[0], values[1], values[2]
-        return defaults
+            return values
+        for name, value in zip(names, future.result().values, strict=False):
+            default = values[name]
+            if isinstance(default, tuple) and len(value.double_array_value):
+                values[name] = tuple(value.double_array_value)
+            elif isinstance(default, float) and value.type == 3:  # PARAMETER_DOUBLE
+                values[name] = value.double_value
+        return values
     finally:
         node.destroy_client(client)
+
+
+def node_limits(
+    node: Node, planner: str, timeout: float = 2.0
+) -> tuple[Sequence[float], Sequence[float], Sequence[float]]:
+    """The running planner's max_velocity, max_acceleration, max_jerk, or config.py's
+    defaults if it does not answer in time."""
+    values = node_parameters(
+        node, planner, ["max_velocity", "max_acceleration", "max_jerk"], timeout
+    )
+    return values["max_velocity"], values["max_acceleration"], values["max_jerk"]
+
+
+class RunRecorder:
+    """Records /joint_states, imu/data and payload/displacement on a spun node (for plots of
+    an executed plan: measured beside planned). Times are the messages' stamps in s; call
+    :meth:`recording` with the stamp the plan started at."""
+
+    def __init__(self, node: Node, joint_names: Sequence[str]) -> None:
+        self._node = node
+        self._joint_names = list(joint_names)
+        self._lock = threading.Lock()
+        self._states: list[tuple[float, list[float]]] = []
+        self._imu: list[tuple[float, list[float], list[float], list[float]]] = []
+        self._payload: list[tuple[float, list[float]]] = []
+        qos = QoSProfile(depth=500, reliability=QoSReliabilityPolicy.RELIABLE)
+        self._subscriptions = [
+            node.create_subscription(JointState, "joint_states", self._on_state, qos),
+            node.create_subscription(Imu, "imu/data", self._on_imu, qos),
+            node.create_subscription(Vector3Stamped, "payload/displacement", self._on_payload, qos),
+        ]
+
+    def _on_state(self, message: JointState) -> None:
+        positions = conv.positions_by_name(message, self._joint_names)
+        if positions is not None:
+            with self._lock:
+                self._states.append((conv.time_seconds(message.header.stamp), positions))
+
+    def _on_imu(self, message: Imu) -> None:
+        a, w, o = message.linear_acceleration, message.angular_velocity, message.orientation
+        with self._lock:
+            self._imu.append(
+                (
+                    conv.time_seconds(message.header.stamp),
+                    [a.x, a.y, a.z],
+                    [w.x, w.y, w.z],
+                    [o.x, o.y, o.z, o.w],
+                )
+            )
+
+    def _on_payload(self, message: Vector3Stamped) -> None:
+        v = message.vector
+        with self._lock:
+            self._payload.append((conv.time_seconds(message.header.stamp), [v.x, v.y, v.z]))
+
+    def wait_first(self, timeout: float) -> bool:
+        """True once a joint state has arrived (so the plan's start can be stamped)."""
+        deadline = time.monotonic() + timeout
+        while self.latest_stamp() is None:
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.02)
+        return True
+
+    def latest_stamp(self) -> float | None:
+        """Stamp (s) of the newest joint state: the sim's clock now, near enough."""
+        with self._lock:
+            return self._states[-1][0] if self._states else None
+
+    def recording(self, start: float, end: float) -> Recording | None:
+        """What arrived with stamps in [start, end], times relative to start; None if the
+        sensors sent too little."""
+        import numpy as np
+
+        with self._lock:
+            states = [item for item in self._states if start <= item[0] <= end]
+            imu = [item for item in self._imu if start <= item[0] <= end]
+            payload = [item for item in self._payload if start <= item[0] <= end]
+        if len(states) < 4 or len(imu) < 8:
+            return None
+        return Recording(
+            joint_times=np.array([t for t, _ in states]) - start,
+            joint_positions=np.array([p for _, p in states]),
+            imu_times=np.array([item[0] for item in imu]) - start,
+            imu_linear_acceleration=np.array([item[1] for item in imu]),
+            imu_angular_velocity=np.array([item[2] for item in imu]),
+            imu_orientation_xyzw=np.array([item[3] for item in imu]),
+            payload_times=np.array([t for t, _ in payload]) - start,
+            payload_displacement=np.array([d for _, d in payload]).reshape(-1, 3),
+        )
+
+    def close(self) -> None:
+        for subscription in self._subscriptions:
+            self._node.destroy_subscription(subscription)
+
+
+def plot_response(
+    response: Any,
+    limits: tuple[Sequence[float], Sequence[float], Sequence[float]],
+    directory: str,
+    request: PlanRequest,
+    tool_offset: float,
+    recording: Recording | None = None,
+    closed_form: float | None = None,
+    label: str = "",
+) -> list[Any]:
+    """The plots of a response (and of the run, if recorded): profiles, IMU vs planned,
+    convergence, tool path for Cartesian moves. Returns the files written."""
+    from pathlib import Path
+
+    from . import plots
+
+    out = Path(directory)
+    _, times, positions, velocities, accelerations = conv.trajectory_from_msg(response.trajectory)
+    signals = plots.signals_from_samples(times, positions, velocities, accelerations)
+    names = list(response.trajectory.joint_names)
+    written = [
+        plots.plot_profiles(
+            signals, names, limits, out / "profiles.png", title=label, measured=recording
+        )
+    ]
+    if recording is not None:
+        written.append(plots.plot_imu(signals, recording, tool_offset, out / "imu.png", label))
+    if len(response.fitness_history):
+        written.append(
+            plots.plot_convergence(
+                [(label or "this plan", list(response.fitness_history))],
+                out / "convergence.png",
+                baseline=response.baseline_fitness,
+                closed_form=closed_form,
+                title=f"convergence: {label}" if label else "",
+            )
+        )
+    if request.motion not in ("", "joint"):
+        written.append(
+            plots.plot_tool_path(
+                signals,
+                tool_offset,
+                out / "tool_path.png",
+                via=request.via,
+                waypoints=request.waypoints,
+                title=f"tool path: {label}" if label else "",
+            )
+        )
+    return written
 
 
 @dataclass
@@ -286,9 +439,32 @@ def run_call(arguments: argparse.Namespace, request: PlanRequest) -> int:
 def _call(
     arguments: argparse.Namespace, request: PlanRequest, client: Any, bar: ProgressBar
 ) -> int:
-    as_json = arguments.json
     use_action = arguments.progress or request.fitness == "sim"
     deadline = time.monotonic() + arguments.timeout
+    recorder = (
+        RunRecorder(client.node, cfg.PARAMETER_BY_NAME["joint_names"].default)
+        if arguments.plot and arguments.execute
+        else None
+    )
+    if recorder is not None:
+        recorder.wait_first(min(5.0, arguments.timeout))
+    try:
+        return _call_and_report(arguments, request, client, bar, use_action, deadline, recorder)
+    finally:
+        if recorder is not None:
+            recorder.close()
+
+
+def _call_and_report(
+    arguments: argparse.Namespace,
+    request: PlanRequest,
+    client: Any,
+    bar: ProgressBar,
+    use_action: bool,
+    deadline: float,
+    recorder: RunRecorder | None,
+) -> int:
+    as_json = arguments.json
     message: Any
     if use_action:
         caller = OptimizeCaller(client.node)
@@ -337,6 +513,7 @@ def _call(
         except TimeoutError as error:
             return _fail("TIMEOUT", str(error), CALL_EXIT["unreachable"], as_json)
         cancelled = False
+    started = recorder.latest_stamp() if recorder is not None else None
     if message.error_code != int(ResultCode.SUCCESS):
         name = ResultCode(message.error_code).name
         return _fail(name, message.message, CALL_EXIT["refused"], as_json)
@@ -358,6 +535,34 @@ def _call(
             )
         if not as_json:
             print(f"arm within {GOAL_TOLERANCE:g} of the plan's end")
+    if arguments.plot:
+        recording = None
+        if recorder is not None and started is not None:
+            time.sleep(RESIDUAL_WATCH_S)  # the payload's residual after the move
+            recording = recorder.recording(started, started + message.duration + RESIDUAL_WATCH_S)
+        closed_form = None
+        if not use_action and request.fitness != "sim":
+            with contextlib.suppress(Exception):
+                analytic = conv.request_to_msg(request, PlanTrajectory.Request())
+                fields = {n: getattr(analytic, n) for n in analytic.get_fields_and_field_types()}
+                fields.update(optimizer="analytic", execute=False)
+                reply = client.plan(timeout=10.0, **fields)
+                if reply.error_code == int(ResultCode.SUCCESS):
+                    closed_form = reply.fitness
+        tool_offset = float(node_parameters(client.node, planner, ["tool_offset"])["tool_offset"])
+        for path in plot_response(
+            message,
+            limits,
+            arguments.plot,
+            request,
+            tool_offset,
+            recording=recording,
+            closed_form=closed_form,
+            label=f"{request.motion or 'joint'} move"
+            + (", cancelled" if cancelled else "")
+            + " (jerk: finite difference of the points sent)",
+        ):
+            print(f"plot: {path}", file=sys.stderr)
     if cancelled:
         print("CANCELLED: the best plan so far (not executed)", file=sys.stderr)
         return CALL_EXIT["cancelled"]

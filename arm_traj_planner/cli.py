@@ -125,6 +125,9 @@ def add_request_arguments(parser: argparse.ArgumentParser, *, start_required: bo
     )
     parser.add_argument("--seed", type=int, default=0, help="0 = nondeterministic")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument(
+        "--plot", default=None, metavar="DIR", help="also write PNG plots of the plan into DIR"
+    )
     add_choice_arguments(parser)
 
 
@@ -240,4 +243,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"baseline {result.baseline_fitness:.6g}, "
             f"{result.evaluations} evaluations, {1000 * result.planning_time:.1f} ms"
         )
+    if arguments.plot:
+        from .plots import plot_plan_result  # matplotlib only when asked for
+
+        for path in plot_plan_result(result, request, config, arguments.plot):
+            print(f"plot: {path}", file=sys.stderr)
     return 0

@@ -129,18 +129,26 @@ def call_command(*arguments: str) -> list[str]:
     return [sys.executable, "-m", "arm_traj_planner", "call", *arguments]
 
 
-def test_call_exit_statuses(ros_system):
+def test_call_exit_statuses(ros_system, tmp_path):
     from arm_traj_planner.call import CALL_EXIT
 
+    _, client, _ = ros_system
+    assert client.reset(START).success
+    assert client.wait_for_positions(START, 1e-3, timeout=5.0) is not None
     common = ["--start", *map(str, START), "--timeout", "60"]
     ok = subprocess.run(
-        call_command(*common, "--goal", *map(str, GOAL), "--seed", "1"),
+        call_command(
+            *common, "--goal", *map(str, GOAL), "--seed", "1", "--execute", "--plot", str(tmp_path)
+        ),
         capture_output=True,
         text=True,
         timeout=120,
     )
     assert ok.returncode == CALL_EXIT["success"] == 0, ok.stderr
     assert "peak |a|" in ok.stdout and "Aborted" not in ok.stderr
+    assert "arm within" in ok.stdout  # --execute waited for /joint_states at the goal
+    # Executed and recorded: the IMU beside the plan too.
+    assert {p.name for p in tmp_path.iterdir()} == {"profiles.png", "imu.png", "convergence.png"}
 
     bad = subprocess.run(
         call_command(*common, "--goal", "0.4", "0.3", "0.9", "0"),
