@@ -116,13 +116,16 @@ def test_cancel_returns_the_best_so_far_not_executed_and_a_second_goal_is_reject
     # Never executed: nothing is sent to the arm's controller once the result is back (the
     # trials' candidates all end at the goal too, so the arm's position cannot tell).
     received_after = len(sent_trajectories)
-    assert received_after > 0  # the trials' candidates went the same way: the watcher works
     time.sleep(1.5)
     assert len(sent_trajectories) == received_after
-    client.node.destroy_subscription(watcher)
-    # And the limit is free again.
-    after = caller.run(goal_message(optimizer="none"), timeout=30.0)
+    # And the limit is free again; an executed goal is seen by the same watcher.
+    after = caller.run(goal_message(optimizer="none", execute=True), timeout=30.0)
     assert after.result is not None and after.result.error_code == 0
+    deadline = time.monotonic() + 5.0
+    while len(sent_trajectories) == received_after and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert len(sent_trajectories) > received_after
+    client.node.destroy_subscription(watcher)
 
 
 def call_command(*arguments: str) -> list[str]:
