@@ -282,6 +282,13 @@ class PlannerNode(Node):
                 self._active_goals -= 1
         return result
 
+    def _trials_spread(self, before: dict[str, int]) -> str:
+        """', trials per arm: a 32, b 32' since ``before`` (how fitness sim was spread)."""
+        after = self.sim_evaluator.trial_counts()
+        return ", trials per arm: " + ", ".join(
+            f"{label} {after[label] - before.get(label, 0)}" for label in after
+        )
+
     def _serve(
         self,
         request: Any,
@@ -301,6 +308,7 @@ class PlannerNode(Node):
         try:
             with self._state_lock:
                 latest = None if self._latest_positions is None else list(self._latest_positions)
+            trials_before = self.sim_evaluator.trial_counts()
             result = plan(
                 conv.request_from_msg(request, latest),
                 config,
@@ -324,6 +332,7 @@ class PlannerNode(Node):
                 f"{1000 * result.planning_time:.1f} ms"
                 + (", cancelled: best so far, not executed" if result.cancelled else "")
                 + (", executing" if execute else "")
+                + (self._trials_spread(trials_before) if result.fitness_source == "sim" else "")
             )
             return result.cancelled
         except PlanningError as error:

@@ -133,6 +133,7 @@ class SimChannel:
         self.stream_records = False
         self.last_streamed: Recording | None = None
         self._trial: tuple[Any, threading.Event] | None = None  # (future, answered)
+        self.trials = 0  # trials measured on this arm (how a batch was spread)
         self._latest: tuple[int, list[float]] | None = None  # (stamp ns, positions)
         self._latest_event = threading.Event()
         self.joint_names = list(joint_names)
@@ -575,6 +576,7 @@ class SimEvaluator:
                     )
                 recording = channel.finish(wait)
                 self.runs += 1
+                channel.trials += 1
                 return recording
             except SamplesLost as error:
                 lost = error
@@ -591,6 +593,10 @@ class SimEvaluator:
             raise SimulatorUnavailable(
                 f"simulated arm '{channel.label}' sent too little data: {error}"
             ) from None
+
+    def trial_counts(self) -> dict[str, int]:
+        """Trials measured so far on each arm, by its label."""
+        return {channel.label: channel.trials for channel in self.channels}
 
     def restore(self, positions: Sequence[float]) -> None:
         """Reset every arm to ``positions``, at rest and paced (not a trial)."""

@@ -5,7 +5,7 @@
     position_min: [0.0, 0.0, 0.0, -3.141592653589793]
     position_max: [0.6, 0.6, 0.3, 3.141592653589793]
     initial_positions: [0.1, 0.1, 0.05, 0.0]
-    physics_rate_hz: 1000.0        # physics and servo loop; 240 and 1000 both work
+    physics_rate_hz: 240.0         # physics and servo loop; 1000 to validate a winner (README)
     real_time_factor: 1.0          # 1 = real time; 0 = as fast as possible (use publish_clock)
     publish_clock: false           # publish /clock (sim time) for use_sim_time nodes
     state_publish_rate_hz: 100.0   # /joint_states

@@ -65,7 +65,9 @@ MAX_LAG_S = 0.1  # wall time the physics may fall behind before it stops trying 
 
 SCALAR_PARAMETERS: dict[str, tuple[float, float, float, str]] = {
     # name: (default, low, high, description)
-    "physics_rate_hz": (1000.0, 100.0, 10000.0, "Physics and servo rate (Hz)."),
+    # 240 Hz by default: a 7x9 fitness-sim plan in ~2 s on one arm, ranking candidates as
+    # 1 kHz does (bench/sim_rates.py); 1 kHz is for validating a winner.
+    "physics_rate_hz": (240.0, 100.0, 10000.0, "Physics and servo rate (Hz)."),
     "real_time_factor": (1.0, 0.0, 1000.0, "Sim seconds per wall second; 0 = unpaced."),
     "state_publish_rate_hz": (100.0, 1.0, 1000.0, "Rate of /joint_states (Hz)."),
     "imu_publish_rate_hz": (250.0, 1.0, 1000.0, "Rate of imu/data and payload/displacement."),

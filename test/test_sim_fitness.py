@@ -188,7 +188,9 @@ def test_killed_sim_gives_simulator_unavailable_and_the_planner_recovers(ros_sys
 
     bringup, client, log_dir = ros_system
     sim = next(process for name, process in bringup.processes if name == "sim_0")
-    killer = threading.Timer(0.3, sim.kill)
+    # Early: a 3x3 plan's trials take ~0.3 s in all now (one reply each), so a later kill
+    # could come after the plan; killed before the first trial is answered is still mid-plan.
+    killer = threading.Timer(0.05, sim.kill)
     killer.start()
     began = time.monotonic()
     response = client.plan(start=START, goal=GOAL, fitness="sim", seed=5, timeout=30.0)
