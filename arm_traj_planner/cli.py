@@ -19,6 +19,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from . import config as cfg
+from .identify_cli import add_identify_parser, run_identify
 from .planner import REQUEST_CHOICES, PlanningError, PlanRequest, PlanResult, ResultCode, plan
 from .report import summary_table
 
@@ -179,6 +180,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--timeout", type=float, default=600.0, help="s to wait for the node and the plan"
     )
     call_parser.add_argument("--namespace", default="", help="namespace of the planner node")
+    add_identify_parser(commands)
     return parser
 
 
@@ -213,6 +215,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         from .call import run_call  # rclpy only here: `plan` works without ROS
 
         return run_call(arguments, request_from_arguments(arguments))
+    if arguments.command == "identify":
+        return run_identify(arguments)
     try:
         config_path = arguments.config or cfg.default_config_dir() / "planner.yaml"
         config = cfg.build_config(cfg.load_yaml_parameters(config_path))

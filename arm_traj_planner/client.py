@@ -23,7 +23,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import rclpy
-from arm_traj_interfaces.srv import PlanTrajectory, ResetArm
+from arm_traj_interfaces.srv import IdentifyPayload, PlanTrajectory, ResetArm
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
@@ -89,6 +89,7 @@ class PlannerClient:
         self.node = Node(name, namespace=namespace) if namespace else Node(name)
         self._client = self.node.create_client(PlanTrajectory, "plan_trajectory")
         self._reset = self.node.create_client(ResetArm, "reset")
+        self._identify = self.node.create_client(IdentifyPayload, "identify_payload")
         self._lock = threading.Lock()
         self._positions: list[float] | None = None
         self._imu: Imu | None = None
@@ -148,6 +149,14 @@ class PlannerClient:
         for key, value in fields.items():
             setattr(request, key, value)
         return self._call(self._client, request, timeout)
+
+    def identify(self, timeout: float = 60.0, **fields: Any) -> Any:
+        """Call identify_payload with the given request fields (IdentifyPayload.srv); returns
+        the response. Raises TimeoutError if none arrives within ``timeout`` s."""
+        request = IdentifyPayload.Request()
+        for key, value in fields.items():
+            setattr(request, key, value)
+        return self._call(self._identify, request, timeout)
 
     def reset(self, positions: Sequence[float], timeout: float = 10.0) -> Any:
         request = ResetArm.Request()

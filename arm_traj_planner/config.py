@@ -23,6 +23,8 @@ OPTIMIZERS = ("rtppso", "rtppso_literal", "pso", "ga", "analytic", "none")
 FITNESSES = ("model", "sim")
 TRIAL_RESETS = ("reset", "return_move")
 TRIAL_TRANSPORTS = ("record", "stream")
+IDENTIFY_AXES = ("x", "y")
+IDENTIFY_SOURCES = ("auto", "payload", "imu")
 OBJECTIVES = (
     "peak_accel_normalized",
     "peak_accel",
@@ -309,6 +311,42 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         low=0.0,
         high=0.9,
     ),
+    # identify_payload (IdentifyPayload.srv): a request's 0 / '' takes these.
+    ParameterSpec(
+        "identify_axis",
+        "x",
+        "Horizontal axis the identification's excitation move runs on.",
+        choices=IDENTIFY_AXES,
+    ),
+    ParameterSpec(
+        "identify_amplitude",
+        0.03,
+        "Length of the excitation move (m); it runs time-optimally, then back.",
+        low=0.001,
+        high=1.0,
+    ),
+    ParameterSpec(
+        "identify_duration",
+        5.0,
+        "s of the payload's free decay recorded after the excitation move.",
+        low=0.5,
+        high=120.0,
+    ),
+    ParameterSpec(
+        "identify_source",
+        "auto",
+        "Sensor the mode is fitted on: 'payload' (payload/displacement), 'imu' (imu/data, the "
+        "tool's horizontal acceleration), or 'auto' (payload, else imu, whichever first shows "
+        "the mode above the noise).",
+        choices=IDENTIFY_SOURCES,
+    ),
+    ParameterSpec(
+        "identify_min_snr",
+        5.0,
+        "A fit counts only if its oscillation's RMS is this many times the residual's RMS.",
+        low=1.0,
+        high=1e6,
+    ),
     ParameterSpec(
         "action_max_goals",
         2,
@@ -381,6 +419,11 @@ class PlannerConfig:
     payload_damping_ratio: float = 0.02
     payload_frequency_band: float = 0.1
     action_max_goals: int = 2
+    identify_axis: str = "x"
+    identify_amplitude: float = 0.03
+    identify_duration: float = 5.0
+    identify_source: str = "auto"
+    identify_min_snr: float = 5.0
 
     def values(self) -> dict[str, Any]:
         """The parameter values as a plain mapping (the inverse of :func:`build_config`)."""

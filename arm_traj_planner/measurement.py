@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .identification import MIN_SAMPLES, IdentificationError, fit_damped_sinusoid
+from .decay_fit import MIN_SAMPLES, FitError, fit_damped_sinusoid
 from .objectives import Measurement
 
 FloatArray = NDArray[np.float64]
@@ -118,7 +118,7 @@ def residual_vibration(
     amplitude of its free oscillation, the largest norm over its axes at t >= end.
 
     After the servo has settled (``free_after`` s past the end) the liquid rings freely, so a
-    damped sinusoid fitted to those samples (identification.fit_damped_sinusoid) is the
+    damped sinusoid fitted to those samples (decay_fit.fit_damped_sinusoid) is the
     continuous oscillation, and its largest norm from ``end`` on is exact whatever the sample
     rate. The largest sample instead reads low by up to 1 - cos(pi f / rate) at each peak:
     at the trials' ~60 Hz the 4 Hz residual came out 3-6 % low (issue 9, bench/sim.py). Where
@@ -138,7 +138,7 @@ def residual_vibration(
     moving = spread > 1e-6 * float(np.max(spread))
     try:
         fit = fit_damped_sinusoid(times[free], samples[:, moving])
-    except IdentificationError:
+    except FitError:
         return largest
     if fit.r_squared < RESIDUAL_FIT_MIN_R_SQUARED or fit.damping_ratio <= 0.0:
         return largest

@@ -28,7 +28,7 @@ from typing import Any
 
 import rclpy
 from arm_traj_interfaces.action import OptimizeTrajectory
-from arm_traj_interfaces.srv import PlanTrajectory
+from arm_traj_interfaces.srv import IdentifyPayload, PlanTrajectory
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
@@ -48,6 +48,7 @@ from trajectory_msgs.msg import JointTrajectory
 from . import config as cfg
 from . import ros_conversions as conv
 from . import ros_graph
+from .payload_identifier import PayloadIdentifier
 from .planner import Infeasible, PlanningError, PlanRequest, Progress, ResultCode, plan
 from .sim_evaluator import DrainedSubscriptions, SimEvaluator
 
@@ -139,6 +140,20 @@ class PlannerNode(Node):
             PlanTrajectory,
             "plan_trajectory",
             self._on_plan,
+            qos_profile=SERVICE_QOS,
+            callback_group=self._service_group,
+        )
+        # identify_payload: an excitation move on this node's arm, then a fit of the free decay.
+        self._identifier = PayloadIdentifier(
+            self,
+            self._trajectory_publisher.publish,
+            wake_arm=self.sim_evaluator.restore if self._config.trial_reset == "reset" else None,
+            last_known_positions=self._last_known_positions,
+        )
+        self.create_service(
+            IdentifyPayload,
+            "identify_payload",
+            self._on_identify,
             qos_profile=SERVICE_QOS,
             callback_group=self._service_group,
         )
@@ -351,6 +366,44 @@ class PlannerNode(Node):
             )
             self.get_logger().error(f"internal error while planning: {error!r}")
         return False
+
+    # -- identify_payload -----------------------------------------------------------------------
+    def _last_known_positions(self) -> list[float] | None:
+        with self._state_lock:
+            return None if self._latest_positions is None else list(self._latest_positions)
+
+    def _on_identify(self, request: Any, response: Any) -> Any:
+        config = self._config
+        try:
+            options = conv.identify_options_from_msg(request, config)
+            outcome = self._identifier.run(options, config, timeout=config.sim_timeout)
+            fit = outcome.identification.fit
+            applied, note = False, ""
+            if options.apply:
+                results = self.set_parameters(
+                    [
+                        Parameter("payload_frequency_hz", value=float(fit.frequency_hz)),
+                        Parameter("payload_damping_ratio", value=float(fit.damping_ratio)),
+                    ]
+                )
+                refused = [r.reason for r in results if not r.successful]
+                applied = not refused
+                note = "applied" if applied else "not applied: " + "; ".join(refused)
+            conv.fill_identify_response(response, outcome.identification, applied, note)
+            self.get_logger().info(
+                f"identified the payload on {response.source_topic}: {fit.frequency_hz:.4g} Hz, "
+                f"zeta {fit.damping_ratio:.3g} (R^2 {fit.r_squared:.4f}, SNR {fit.snr:.3g})"
+                f"{', applied' if applied else ''}"
+            )
+        except PlanningError as error:
+            conv.fill_identify_error(response, error.code, error.message)
+            self.get_logger().warning(f"identification failed ({error.code.name}): {error.message}")
+        except Exception as error:
+            conv.fill_identify_error(
+                response, ResultCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}"
+            )
+            self.get_logger().error(f"internal error while identifying: {error!r}")
+        return response
 
 
 def main(args: list[str] | None = None) -> int:

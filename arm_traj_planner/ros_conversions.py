@@ -19,6 +19,7 @@ from builtin_interfaces.msg import Duration, Time
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from .identification import SOURCE_TOPICS, Identification, IdentifyOptions, resolve_options
 from .measurement import Recording
 from .planner import PlanRequest, PlanResult, Progress, ResultCode
 from .trajectory import Samples
@@ -323,3 +324,45 @@ def imu_msg(
     message.angular_velocity_covariance = list(message.orientation_covariance)
     message.linear_acceleration_covariance = list(message.orientation_covariance)
     return message
+
+
+# -- IdentifyPayload.srv --------------------------------------------------------------------
+
+
+def identify_options_from_msg(request: Any, config: Any) -> IdentifyOptions:
+    """IdentifyPayload request -> identification.IdentifyOptions (0 / '' = parameters)."""
+    return resolve_options(
+        config,
+        axis=str(request.axis),
+        amplitude=float(request.amplitude),
+        duration=float(request.duration),
+        source=str(request.source),
+        apply=bool(request.apply),
+    )
+
+
+def fill_identify_response(
+    response: Any, identification: Identification, applied: bool, note: str
+) -> Any:
+    """Fill an IdentifyPayload response from an identification.Identification."""
+    fit = identification.fit
+    response.error_code = int(ResultCode.SUCCESS)
+    response.message = note
+    response.frequency_hz = float(fit.frequency_hz)
+    response.damping_ratio = float(fit.damping_ratio)
+    response.amplitude = max(float(value) for value in fit.amplitude)
+    response.r_squared = float(fit.r_squared)
+    response.residual_rms = float(fit.residual_rms)
+    response.snr = float(min(fit.snr, 1e300))
+    response.source_topic = SOURCE_TOPICS[identification.source]
+    response.samples = int(fit.samples)
+    response.decay_duration = float(identification.decay_end - identification.decay_start)
+    response.applied = bool(applied)
+    return response
+
+
+def fill_identify_error(response: Any, code: ResultCode, message: str) -> Any:
+    """Fill an IdentifyPayload response for a failed identification."""
+    response.error_code = int(code)
+    response.message = message
+    return response

@@ -30,6 +30,12 @@
     payload_frequency_hz: 4.0        # Hz (4 Hz: a 50 mm beaker; lab vials 5-10 Hz)
     payload_damping_ratio: 0.02      # zeta of liquid slosh (about 0.01-0.03)
     payload_frequency_band: 0.1      # b: the frequency is known only to +-10 %
+    # identify_payload: the excitation move and the fit (a request's 0 / empty takes these).
+    identify_axis: x             # horizontal axis of the excitation move
+    identify_amplitude: 0.03     # m, run time-optimally, then back
+    identify_duration: 5.0       # s of free decay recorded
+    identify_source: auto        # payload/displacement, else imu/data (real arms: only the IMU)
+    identify_min_snr: 5.0        # fitted oscillation RMS / residual RMS needed
     weight_acceleration: 1.0
     weight_jerk: 0.1
     weight_duration: 0.0

@@ -21,3 +21,7 @@
     payload_frequency_hz: 4.0      # natural frequency of the slosh mode
     payload_damping_ratio: 0.02
     model_error: 0.1               # the servo's model believes masses are 10 % heavier
+    imu_noise_std: 0.0             # m/s^2 per axis of white accelerometer noise; 0 = exact sensors
+    gyro_noise_std: 0.0            # rad/s per axis of white gyro noise
+    payload_noise_std: 0.0         # m per axis of white noise on payload/displacement
+    noise_seed: 0                  # seed of that noise (repeatable runs)

@@ -12,6 +12,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/PlanTrajectory.srv"
   "srv/ResetArm.srv"
   "srv/RunTrial.srv"
+  "srv/IdentifyPayload.srv"
   "action/OptimizeTrajectory.action"
   DEPENDENCIES action_msgs builtin_interfaces trajectory_msgs
 )

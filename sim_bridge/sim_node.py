@@ -53,6 +53,7 @@ from arm_traj_planner import ros_conversions as conv
 from arm_traj_planner import ros_graph
 
 from .gantry_sim import GantrySim, SimConfig
+from .sensor_noise import SensorNoise
 from .trajectory_follower import TrajectoryFollower, TrajectoryRejected, start_state, validate
 
 TRAJECTORY_TOPIC = "joint_trajectory_controller/joint_trajectory"
@@ -91,6 +92,10 @@ SCALAR_PARAMETERS: dict[str, tuple[float, float, float, str]] = {
         "Sim seconds a reset holds the arm before answering, so the servo has taken up the "
         "payload's weight (else every trial starts with a ~0.4 m/s^2 Z sag transient).",
     ),
+    # Sensor noise (sim_bridge/sensor_noise.py): white, per published sample; 0 = exact.
+    "imu_noise_std": (0.0, 0.0, 10.0, "Accelerometer noise, std per axis (m/s^2)."),
+    "gyro_noise_std": (0.0, 0.0, 1.0, "Gyro noise, std per axis (rad/s)."),
+    "payload_noise_std": (0.0, 0.0, 0.01, "payload/displacement noise, std per axis (m)."),
 }
 
 OTHER_PARAMETERS: list[tuple[str, Any, str]] = [
@@ -101,6 +106,7 @@ OTHER_PARAMETERS: list[tuple[str, Any, str]] = [
     ("initial_positions", [0.1, 0.1, 0.05, 0.0], "Joint positions at start-up (m, rad)."),
     ("publish_clock", False, "Publish /clock (sim time) for use_sim_time nodes."),
     ("imu_frame_id", "tool_imu", "frame_id of imu/data."),
+    ("noise_seed", 0, "Seed (>= 0) of the sensor noise, so a noisy run can be repeated."),
     (
         "interpolate_from_desired_state",
         False,
@@ -144,6 +150,12 @@ class SimNode(Node):
         self.interpolate_from_desired_state = bool(value("interpolate_from_desired_state"))
         self.real_time_factor = float(value("real_time_factor"))
         self.reset_settle_time = float(value("reset_settle_time"))
+        self.noise = SensorNoise(
+            accelerometer_std=float(value("imu_noise_std")),
+            gyro_std=float(value("gyro_noise_std")),
+            payload_std=float(value("payload_noise_std")),
+            seed=int(value("noise_seed")),
+        )
         self.sim_config = SimConfig(
             physics_rate_hz=float(value("physics_rate_hz")),
             tool_offset_m=float(value("tool_offset")),
@@ -489,6 +501,8 @@ class SimNode(Node):
                 state.imu_angular_velocity,
                 state.imu_linear_acceleration,
             )
+            if self.noise.enabled:
+                w, a = self.noise.gyro(w), self.noise.accelerometer(a)
             o = imu.orientation
             o.x, o.y, o.z, o.w = float(q[0]), float(q[1]), float(q[2]), float(q[3])
             r = imu.angular_velocity
@@ -499,8 +513,11 @@ class SimNode(Node):
         if payload_due:
             payload = self._payload_message
             payload.header.stamp.sec, payload.header.stamp.nanosec = seconds, nanoseconds
-            payload.vector.x = float(state.payload_displacement[0])
-            payload.vector.y = float(state.payload_displacement[1])
+            displacement = state.payload_displacement
+            if self.noise.enabled:
+                displacement = self.noise.payload(displacement)
+            payload.vector.x = float(displacement[0])
+            payload.vector.y = float(displacement[1])
             self._payload_publisher.publish(payload)
         if state_due:  # last: whoever has this step's joint state was also sent its IMU sample
             joint_state = self._state_message

@@ -7,13 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from arm_traj_planner.identification import (
-    IdentificationError,
+from arm_traj_planner.decay_fit import (
+    FitError,
     fit_damped_sinusoid,
-    identify_mode,
     log_decrement_rate,
     spectral_peak,
 )
+from arm_traj_planner.identification import IdentificationError, identify_mode
 
 
 def decay(times, frequency, zeta, amplitudes=(5e-3, 1e-3), phase=0.4, offset=(2e-4, -1e-4)):
@@ -93,5 +93,107 @@ def test_identify_uses_only_the_free_decay_and_names_its_source():
     ],
 )
 def test_bad_recordings_get_a_clear_error(times, signal, words):
-    with pytest.raises(IdentificationError, match=words):
+    with pytest.raises(FitError, match=words):
         fit_damped_sinusoid(times, signal)
+
+
+# -- the procedure: options, excitation, the source fallback ----------------------------------
+
+
+def _recording(payload=None, imu=None, times=None):
+    from arm_traj_planner.identification import SensorRecording
+
+    times = np.arange(0.0, 6.0, 1.0 / 100.0) if times is None else times
+    n = times.size
+    level = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))  # IMU frame = world
+    force = np.tile([0.0, 0.0, 9.81], (n, 1))
+    if imu is not None:
+        force[:, :2] += imu
+    return SensorRecording(
+        payload_times=times if payload is not None else np.zeros(0),
+        payload_displacement=payload if payload is not None else np.zeros((0, 2)),
+        imu_times=times,
+        imu_orientation_xyzw=level,
+        imu_linear_acceleration=force,
+    )
+
+
+def test_auto_takes_the_payload_sensor_when_it_shows_the_mode():
+    from arm_traj_planner.identification import identify_recording
+
+    times = np.arange(0.0, 6.0, 1.0 / 100.0)
+    rng = np.random.default_rng(2)
+    payload = decay(times, 4.0, 0.02) + rng.normal(0.0, 1e-4, (times.size, 2))
+    imu = 1e-3 * rng.normal(size=(times.size, 2))  # noise only
+    found = identify_recording(_recording(payload, imu, times), 1.0, 6.0, "auto")
+    assert found.source == "payload"
+    assert found.fit.frequency_hz == pytest.approx(4.0, rel=0.01)
+
+
+def test_auto_falls_back_to_the_imu_when_the_payload_is_flat_or_missing():
+    from arm_traj_planner.identification import identify_recording
+
+    times = np.arange(0.0, 6.0, 1.0 / 100.0)
+    rng = np.random.default_rng(4)
+    imu = decay(times, 2.5, 0.05, amplitudes=(1e-4, 2e-5), offset=(0.0, 0.0))
+    imu = imu + rng.normal(0.0, 5e-7, imu.shape)
+    flat = np.zeros((times.size, 2))
+    for payload in (flat, None):
+        found = identify_recording(_recording(payload, imu, times), 1.0, 6.0, "auto")
+        assert found.source == "imu"
+        assert found.fit.frequency_hz == pytest.approx(2.5, rel=0.01)
+        assert found.fit.damping_ratio == pytest.approx(0.05, rel=0.25)
+
+
+def test_no_source_above_the_noise_is_infeasible_naming_each():
+    from arm_traj_planner.identification import NoModeFound, identify_recording
+    from arm_traj_planner.planner import ResultCode
+
+    times = np.arange(0.0, 6.0, 1.0 / 100.0)
+    rng = np.random.default_rng(6)
+    noise = _recording(rng.normal(0.0, 1e-4, (times.size, 2)), rng.normal(size=(times.size, 2)))
+    with pytest.raises(NoModeFound) as raised:
+        identify_recording(noise, 1.0, 6.0, "auto")
+    assert raised.value.code == ResultCode.INFEASIBLE
+    assert "payload/displacement" in raised.value.message and "imu/data" in raised.value.message
+    with pytest.raises(NoModeFound, match="no samples on payload/displacement"):
+        identify_recording(_recording(None, None), 1.0, 6.0, "payload")
+
+
+def test_options_take_the_parameters_and_refuse_bad_fields_by_name():
+    from arm_traj_planner import config as cfg
+    from arm_traj_planner.identification import resolve_options
+    from arm_traj_planner.planner import InvalidRequest
+
+    config = cfg.PlannerConfig()
+    options = resolve_options(config)
+    assert (options.axis, options.amplitude, options.duration, options.source) == (
+        "x",
+        0.03,
+        5.0,
+        "auto",
+    )
+    assert resolve_options(config, axis="y", amplitude=0.01, source="imu").axis == "y"
+    for fields, words in (
+        ({"axis": "q"}, "axis is 'q'"),
+        ({"duration": -1.0}, "duration = -1.0 is below"),
+        ({"source": "x"}, "source is 'x'; expected one of auto, payload, imu"),
+    ):
+        with pytest.raises(InvalidRequest, match=words):
+            resolve_options(config, **fields)
+
+
+def test_the_excitation_is_the_shortest_move_along_the_axis_with_room():
+    from arm_traj_planner import config as cfg
+    from arm_traj_planner.identification import excitation_request, resolve_options
+    from arm_traj_planner.planner import OutOfLimits, plan
+
+    config = cfg.PlannerConfig()
+    options = resolve_options(config, axis="y", amplitude=0.05)
+    request = excitation_request([0.1, 0.58, 0.05, 0.0], options, config)
+    assert request.goal == pytest.approx((0.1, 0.53, 0.05, 0.0))  # no room up: down
+    result = plan(request, config)
+    assert result.duration < 0.6  # time-optimal: a sharp pulse
+    assert result.peak_jerk[1] == pytest.approx(config.max_jerk[1], rel=1e-6)
+    with pytest.raises(OutOfLimits, match="amplitude"):
+        excitation_request([0.3, 0.3, 0.05, 0.0], resolve_options(config, amplitude=0.4), config)

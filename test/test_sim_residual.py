@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import pytest
 
+from arm_traj_planner.planner import ResultCode
+
 pytestmark = pytest.mark.ros
 
 PLANNER_OVERRIDES = ["optimizer_particles:=7", "optimizer_iterations:=9"]
@@ -18,7 +20,7 @@ def test_sim_residual_fitness_improves_on_its_seed(ros_system):
     baseline = client.plan(
         start=START, goal=GOAL, fitness="sim", objective="residual_vibration", optimizer="none"
     )
-    assert baseline.error_code == 0, baseline.message
+    assert baseline.error_code == ResultCode.SUCCESS, baseline.message
     # The payload's residual of the baseline is about 3.2 um on the sim: the fitness is that
     # residual in metres, no longer 1e-4 of tie-break.
     assert 1e-6 < baseline.fitness < 1e-5
@@ -30,7 +32,7 @@ def test_sim_residual_fitness_improves_on_its_seed(ros_system):
         seed=1,
         timeout=300.0,
     )
-    assert optimised.error_code == 0, optimised.message
+    assert optimised.error_code == ResultCode.SUCCESS, optimised.message
     assert optimised.baseline_fitness == pytest.approx(baseline.fitness, rel=1e-3)
     assert optimised.fitness < 0.98 * optimised.baseline_fitness
     assert optimised.evaluations >= 63
