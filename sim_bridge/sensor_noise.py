@@ -9,7 +9,8 @@ No ROS here; the sim node calls it for every sample it publishes.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -60,3 +61,15 @@ class SensorNoise:
     def payload(self, values: NDArray[np.float64]) -> NDArray[np.float64]:
         """Payload displacement (2,) or (N, 2), m, with noise."""
         return self._add(values, self.payload_std)
+
+    def trial_samples(self, samples: Any) -> Any:
+        """A GantrySim.run TrialSamples with noise on its IMU and payload arrays (for a trial
+        answered as one record, whose samples never pass through the per-sample path)."""
+        if not self.enabled:
+            return samples
+        return replace(
+            samples,
+            imu_angular_velocity=self.gyro(samples.imu_angular_velocity),
+            imu_linear_acceleration=self.accelerometer(samples.imu_linear_acceleration),
+            payload_displacement=self.payload(samples.payload_displacement),
+        )

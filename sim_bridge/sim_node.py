@@ -390,6 +390,7 @@ class SimNode(Node):
                     (self._trial_state_every, self._trial_imu_every, self._trial_payload_every),
                     publish if streaming else None,
                 )
+                samples = self.noise.trial_samples(samples)  # sensor noise, if any (exact: 0)
                 self._steps += steps
                 self._follower = None
                 self._hold = (table[0][-1].copy(), np.zeros(4), np.zeros(4))

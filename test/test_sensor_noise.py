@@ -44,3 +44,20 @@ def test_seeded_runs_repeat_and_other_seeds_differ():
 def test_bad_settings_are_refused_by_name(kwargs):
     with pytest.raises(ValueError, match=next(iter(kwargs))):
         SensorNoise(**kwargs)
+
+
+def test_a_trial_record_gets_the_same_noise_on_its_sensor_arrays():
+    from sim_bridge.gantry_sim import GantrySim, SimConfig
+
+    with GantrySim(SimConfig(physics_rate_hz=240.0)) as sim:
+        sim.reset([0.1, 0.1, 0.05, 0.0])
+        steps = 48
+        positions = np.tile([0.1, 0.1, 0.05, 0.0], (steps, 1))
+        zeros = np.zeros((steps, 4))
+        samples = sim.run(positions, zeros, zeros, (1, 1, 1))
+    noisy = SensorNoise(accelerometer_std=0.01, payload_std=1e-4, seed=1).trial_samples(samples)
+    assert np.std(noisy.imu_linear_acceleration - samples.imu_linear_acceleration) > 0.005
+    assert np.std(noisy.payload_displacement - samples.payload_displacement) > 5e-5
+    assert np.array_equal(noisy.imu_angular_velocity, samples.imu_angular_velocity)
+    assert np.array_equal(noisy.joint_positions, samples.joint_positions)
+    assert SensorNoise().trial_samples(samples) is samples
