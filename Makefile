@@ -3,7 +3,7 @@
 SHELL := /bin/bash
 RUN := bash scripts/run.sh
 
-.PHONY: setup demo test lint typecheck pytest bench format clean
+.PHONY: setup demo test test-fast lint typecheck pytest bench format clean
 
 setup:
 	bash scripts/setup.sh
@@ -23,6 +23,11 @@ typecheck:
 # pytest exits 5 when it collected no test: that is a failure here, as any non-zero exit is.
 pytest:
 	$(RUN) python -m pytest test -q -p no:cacheprovider
+
+# The edit-run loop: core tests only (no ROS processes, rclpy or messages; no slow ones), in
+# seconds. `make test` stays the whole suite, as CI runs it.
+test-fast: setup
+	$(RUN) python -m pytest test -q -p no:cacheprovider -m "not slow and not ros"
 
 bench: setup
 	$(RUN) python bench/paper_tables.py

@@ -1,12 +1,18 @@
-"""Shared fixtures. ROS tests start real node processes and talk to them through DDS.
+"""Shared fixtures and the test markers (registered in setup.cfg, --strict-markers).
 
-They need the environment of scripts/env.sh (make test provides it through scripts/run.sh).
-Outside it they are skipped with a reason; under make test they always run.
+- ``ros``: the test needs ROS 2 - it starts node processes and talks to them through DDS, or
+  loads rclpy or a message package in the test process. Such tests need the environment of
+  scripts/env.sh (make test provides it through scripts/run.sh); outside it they are skipped
+  with a reason, under make test they always run. A test without the marker that loads rclpy
+  or a message package fails (the autouse fixture below), so ``-m "not ros"`` stays ROS-free.
+- ``slow``: seconds to minutes (the 1e4-case fuzz, 1 kHz batches). ``make test-fast`` runs
+  ``-m "not slow and not ros"``, the core tests, for the edit-run loop; ``make test`` runs all.
 """
 
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Iterator
 
 import pytest
@@ -14,7 +20,20 @@ import pytest
 IN_ROS_ENV = bool(os.environ.get("ARM_TRAJ_PLANNER_ROOT"))
 
 
+def is_ros_module(name: str) -> bool:
+    """rclpy, a ROS message/interface package or this project's interfaces (by module name)."""
+    top = name.partition(".")[0]
+    return top in ("rclpy", "arm_traj_interfaces") or top.endswith(("_msgs", "_interfaces"))
+
+
+def loaded_ros_modules() -> set[str]:
+    return {name.partition(".")[0] for name in list(sys.modules) if is_ros_module(name)}
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        if "ros_system" in getattr(item, "fixturenames", ()) and "ros" not in item.keywords:
+            raise pytest.UsageError(f"{item.nodeid} uses ros_system: mark it pytest.mark.ros")
     if IN_ROS_ENV:
         return
     skip = pytest.mark.skip(reason="needs the ROS environment: run through `make test`")
@@ -23,8 +42,31 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
             item.add_marker(skip)
 
 
-def pytest_configure(config: pytest.Config) -> None:
-    config.addinivalue_line("markers", "ros: starts ROS 2 node processes (needs scripts/env.sh)")
+def pytest_collection_finish(session: pytest.Session) -> None:
+    # Import ROS inside the tests that need it, never at a test module's top: collecting a
+    # deselected ros module must not load rclpy, or the check below could not tell.
+    if "not ros" in (session.config.option.markexpr or "") and loaded_ros_modules():
+        raise pytest.UsageError(
+            f"collecting the tests loaded {sorted(loaded_ros_modules())}: import ROS inside "
+            "the tests marked ros, not at a module's top"
+        )
+
+
+@pytest.fixture(autouse=True)
+def _core_tests_stay_off_ros(request: pytest.FixtureRequest) -> Iterator[None]:
+    """A test not marked ``ros`` must not load rclpy or a message package (only checkable
+    while none is loaded yet, as in ``make test-fast``, where no ros test runs first)."""
+    before = loaded_ros_modules()
+    yield
+    if "ros" in request.node.keywords or before:
+        return
+    loaded = loaded_ros_modules()
+    if loaded:
+        pytest.fail(
+            f"{request.node.nodeid} loaded {sorted(loaded)}: mark it pytest.mark.ros, or keep "
+            "ROS out of the code it tests",
+            pytrace=False,
+        )
 
 
 @pytest.fixture(scope="module")

@@ -163,6 +163,7 @@ def test_arc_blend_jumps_the_acceleration_the_quintic_does_not():
 # -- timing -----------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_portal_blended_plan_keeps_every_limit_at_1khz_and_ends_exactly():
     result = plan(portal_request(0.03, seed=3))
     assert result.duration <= 3.0
@@ -184,6 +185,7 @@ def test_too_short_is_infeasible_with_the_shortest_blended_duration():
     _assert_within_limits(result)
 
 
+@pytest.mark.slow
 def test_lateral_limit_slows_the_corners():
     fast = BlendPlanner(
         BlendedPath(PORTAL, (0.03, 0.03), LIMITS, CONFIG.tool_offset, 2.0), KINEMATICS, 1.005
@@ -209,6 +211,7 @@ def test_design_peaks_scale_with_duration():
     np.testing.assert_allclose(j, peaks.jerk / 8)
 
 
+@pytest.mark.slow
 def test_optimisers_tune_the_blends():
     baseline = plan(portal_request(0.03, optimizer="none"))
     tuned = plan(portal_request(0.03, optimizer="rtppso", seed=5))

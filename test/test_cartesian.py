@@ -312,6 +312,7 @@ def random_segment(rng: np.random.Generator) -> CartesianSegment:
     return CartesianSegment(ArcPath.through(p1, via, p3), q_start, q_end)
 
 
+@pytest.mark.slow
 def test_random_batch_has_no_limit_violation_at_1khz() -> None:
     rng = np.random.default_rng(20240912)
     worst = np.zeros(3)

@@ -63,6 +63,7 @@ def test_result_code_equals_the_srv_constants() -> None:
     assert {code.name: code.value for code in ResultCode} == constants
 
 
+@pytest.mark.ros
 def test_result_code_equals_the_generated_module() -> None:
     srv = pytest.importorskip("arm_traj_interfaces.srv", reason="interfaces not built/sourced")
     response = srv.PlanTrajectory.Response

@@ -34,6 +34,7 @@ def test_no_other_module_uses_rclpy_private_api():
     )
 
 
+@pytest.mark.ros
 def test_rclpy_is_the_version_the_private_api_was_checked_on():
     pytest.importorskip("rclpy", reason="needs the ROS environment")
     from arm_traj_planner.drained_subscriptions import CHECKED_RCLPY_VERSION, rclpy_version

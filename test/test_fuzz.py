@@ -19,6 +19,8 @@ from __future__ import annotations
 import pytest
 from bench_loader import load_bench
 
+pytestmark = pytest.mark.slow  # 10^4 cases: about two minutes
+
 SEED = 6
 CASES = 10_000
 

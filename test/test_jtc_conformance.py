@@ -144,6 +144,7 @@ def test_new_trajectory_starts_from_the_measured_state_by_default_as_jtc():
     assert follower.reference(10.0)[0].tolist() == measured[0]
 
 
+@pytest.mark.ros
 def test_sim_node_declares_jtc_parameter_with_its_default():
     from pathlib import Path
 

@@ -72,6 +72,7 @@ def random_candidates(move: JointMoveFamily, count: int, rng: np.random.Generato
 # --------------------------------------------------------------------------- batch path
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("profile", ["scurve", "trapezoid", "cycloidal"])
 def test_batch_fitness_equals_the_object_path_on_random_candidates_and_moves(profile):
     rng = np.random.default_rng(20240)

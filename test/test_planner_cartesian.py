@@ -77,6 +77,7 @@ def test_quarter_arc_stays_on_its_circle_and_plane_and_passes_via():
     assert_within_limits_at_1khz(result)
 
 
+@pytest.mark.slow
 def test_random_lines_and_arcs_never_break_a_limit():
     rng = np.random.default_rng(4)
     checked = 0

@@ -392,6 +392,7 @@ def test_min_peak_acceleration_random_moves() -> None:
             assert profile.cruise_time > 0.0
 
 
+@pytest.mark.slow
 def test_fixed_time_random_parameters() -> None:
     rng = np.random.default_rng(5)
     for _ in range(N_MOVES):
@@ -421,6 +422,7 @@ def test_fixed_time_full_fraction_has_no_cruise() -> None:
     assert trapezoid.peak_jerk == math.inf
 
 
+@pytest.mark.slow
 def test_cycloidal_random_parameters() -> None:
     rng = np.random.default_rng(6)
     for _ in range(N_MOVES):
@@ -439,6 +441,7 @@ def test_cycloidal_random_parameters() -> None:
         ) * (1.0 - 1e-12)
 
 
+@pytest.mark.slow
 def test_cycloidal_time_optimal_random_moves() -> None:
     for q0, q1, limits in random_moves(seed=7):
         profile = Cycloidal.time_optimal(q0, q1, limits)
