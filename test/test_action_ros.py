@@ -17,6 +17,8 @@ import time
 import numpy as np
 import pytest
 
+from arm_traj_planner.planner import ResultCode
+
 pytestmark = pytest.mark.ros
 
 # One goal at a time, so a second one is rejected; the default 7 x 9 budget.
@@ -48,7 +50,7 @@ def caller(ros_system):
 def test_feedback_after_every_iteration_and_the_result_as_the_service_gives(caller):
     outcome = caller.run(goal_message(optimizer="rtppso", seed=4), timeout=60.0)
     result = outcome.result
-    assert result is not None and result.error_code == 0, result
+    assert result is not None and result.error_code == ResultCode.SUCCESS, result
     assert not outcome.cancelled and not result.cancelled
     iterations = [feedback.iteration for _, feedback in outcome.feedback]
     assert iterations == list(range(1, 10))
@@ -107,7 +109,7 @@ def test_cancel_returns_the_best_so_far_not_executed_and_a_second_goal_is_reject
     outcome = outcome_box["outcome"]
     result = outcome.result
     assert outcome.cancelled and result is not None and result.cancelled
-    assert result.error_code == 0 and "cancelled after" in result.message
+    assert result.error_code == ResultCode.SUCCESS and "cancelled after" in result.message
     assert 0 < result.evaluations < 63 and 2 <= len(result.fitness_history) < 9
     assert result.fitness <= result.baseline_fitness
     assert np.all(np.array(result.peak_acceleration) <= LIMITS_A * (1 + 1e-9))
@@ -120,7 +122,7 @@ def test_cancel_returns_the_best_so_far_not_executed_and_a_second_goal_is_reject
     assert len(sent_trajectories) == received_after
     # And the limit is free again; an executed goal is seen by the same watcher.
     after = caller.run(goal_message(optimizer="none", execute=True), timeout=30.0)
-    assert after.result is not None and after.result.error_code == 0
+    assert after.result is not None and after.result.error_code == ResultCode.SUCCESS
     deadline = time.monotonic() + 5.0
     while len(sent_trajectories) == received_after and time.monotonic() < deadline:
         time.sleep(0.05)

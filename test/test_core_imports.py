@@ -26,6 +26,8 @@ NODE_MODULES = frozenset(
         "arm_traj_planner.sim_evaluator",
         "arm_traj_planner.drained_subscriptions",
         "arm_traj_planner.client",
+        "arm_traj_planner.call",
+        "arm_traj_planner.ros_graph",
         "arm_traj_planner.bringup",
         "arm_traj_planner.demo",
         "sim_bridge.sim_node",
