@@ -226,6 +226,7 @@ def client_main(particles: int, iterations: int, seed: int, pids: dict[str, int]
     the same seed; print JSON: the best wall time, the result, and the CPU seconds per plan
     of each process in ``pids``."""
     from arm_traj_planner.client import PlannerClient
+    from arm_traj_planner.planner import ResultCode
 
     with PlannerClient(f"fanout_client_{os.getpid()}") as client:
         if not client.wait_ready(timeout=STEP_TIMEOUT_S, need_sim=False):
@@ -233,7 +234,8 @@ def client_main(particles: int, iterations: int, seed: int, pids: dict[str, int]
             return 1
         fields = {"start": START, "goal": GOAL, "fitness": "sim"}
         deadline = time.monotonic() + STEP_TIMEOUT_S
-        while client.plan(timeout=STEP_TIMEOUT_S, optimizer="none", **fields).error_code != 0:
+        ready = ResultCode.SUCCESS
+        while client.plan(timeout=STEP_TIMEOUT_S, optimizer="none", **fields).error_code != ready:
             if time.monotonic() > deadline:  # the arms are discovered one by one
                 print("the arms did not answer the planner", file=sys.stderr)
                 return 1
@@ -245,7 +247,7 @@ def client_main(particles: int, iterations: int, seed: int, pids: dict[str, int]
             began = time.perf_counter()
             response = client.plan(timeout=STEP_TIMEOUT_S, seed=seed, **fields)
             walls.append(time.perf_counter() - began)
-            if response.error_code != 0:
+            if response.error_code != ResultCode.SUCCESS:
                 print(f"plan failed: {response.message}", file=sys.stderr)
                 return 1
             positions = [list(point.positions) for point in response.trajectory.points]

@@ -1,10 +1,11 @@
 """The no-rclpy rule, enforced (issue 10): the core never loads rclpy or a message package.
 
-The ROS layer is declared here, module by module (NODE_MODULES). Every other module of
+The ROS layer is declared, module by module, in ARCHITECTURE.md's module table (the rows whose
+"ROS?" column says yes): that table is the declaration, so it stays true. Every other module of
 arm_traj_planner/ and sim_bridge/ is core: imported together in a fresh interpreter, none may
-load rclpy, a ``*_msgs`` / ``*_interfaces`` package or arm_traj_interfaces. So a new module
-that imports rclpy fails this test until it is declared a node module below (and in
-ARCHITECTURE.md's table): the layer is a decision, not an accident.
+load rclpy, a ``*_msgs`` / ``*_interfaces`` package or arm_traj_interfaces. A new module that
+imports rclpy fails this test until its row in ARCHITECTURE.md says "yes": the layer is a
+decision, not an accident.
 """
 
 from __future__ import annotations
@@ -17,22 +18,36 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("arm_traj_planner", "sim_bridge")
+ARCHITECTURE = ROOT / "ARCHITECTURE.md"
+# The node layer the project started with; the table must keep declaring at least these.
+KNOWN_NODE_MODULES = {
+    "arm_traj_planner.ros_conversions",
+    "arm_traj_planner.planner_node",
+    "arm_traj_planner.sim_evaluator",
+    "arm_traj_planner.client",
+    "arm_traj_planner.bringup",
+    "arm_traj_planner.demo",
+    "sim_bridge.sim_node",
+}
+
+
+def architecture_table() -> dict[str, bool]:
+    """Module -> is it ROS, from ARCHITECTURE.md's rows `| `a.py`, `b.py` | ... | yes/no |`."""
+    table: dict[str, bool] = {}
+    for line in ARCHITECTURE.read_text(encoding="utf-8").splitlines():
+        cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
+        if len(cells) < 3 or cells[-1] not in ("yes", "no"):
+            continue
+        for name in re.findall(r"`([\w/]+)\.py`", cells[0]):
+            module = name.replace("/", ".")
+            if "." not in module:
+                module = f"arm_traj_planner.{module}"
+            table[module] = cells[-1] == "yes"
+    return table
+
 
 #: The ROS layer: nodes, conversions, clients, bring-up. Only these may import rclpy/messages.
-NODE_MODULES = frozenset(
-    {
-        "arm_traj_planner.ros_conversions",
-        "arm_traj_planner.planner_node",
-        "arm_traj_planner.sim_evaluator",
-        "arm_traj_planner.drained_subscriptions",
-        "arm_traj_planner.client",
-        "arm_traj_planner.call",
-        "arm_traj_planner.ros_graph",
-        "arm_traj_planner.bringup",
-        "arm_traj_planner.demo",
-        "sim_bridge.sim_node",
-    }
-)
+NODE_MODULES = frozenset(module for module, ros in architecture_table().items() if ros)
 
 # Run in a fresh interpreter: import each core module in turn and note what it newly loaded
 # that is ROS (or the ROS module it failed to import). Prints one JSON object.
@@ -78,8 +93,9 @@ def core_modules() -> list[str]:
 
 
 def test_the_declared_node_modules_exist() -> None:
-    missing = NODE_MODULES - all_modules()
-    assert not missing, f"NODE_MODULES names modules that do not exist: {sorted(missing)}"
+    assert KNOWN_NODE_MODULES <= NODE_MODULES, "ARCHITECTURE.md's table lost node modules"
+    missing = set(architecture_table()) - all_modules()
+    assert not missing, f"ARCHITECTURE.md's module table names missing modules: {sorted(missing)}"
 
 
 def probe(modules: list[str]) -> dict[str, list[str]]:
@@ -107,25 +123,6 @@ def test_core_modules_load_no_ros_in_a_fresh_interpreter() -> None:
     report = {module: loaded for module in modules if (loaded := probe([module]).get(module))}
     assert not report, (
         "core modules that load ROS when imported (itself or through a module it imports): "
-        f"{report}. Declare a real node module in NODE_MODULES (test_core_imports.py) and "
-        "ARCHITECTURE.md, or move the ROS code out of the core."
+        f"{report}. Declare a real node module in ARCHITECTURE.md's module table, with "
+        "a row saying yes, or move the ROS code out of the core."
     )
-
-
-def test_architecture_table_agrees_with_the_declaration() -> None:
-    """ARCHITECTURE.md's module table says, per module, whether it is ROS: keep it true."""
-    rows = 0
-    for line in (ROOT / "ARCHITECTURE.md").read_text(encoding="utf-8").splitlines():
-        cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
-        if len(cells) < 3 or cells[-1] not in ("yes", "no"):
-            continue
-        for name in re.findall(r"`([\w/]+)\.py`", cells[0]):
-            module = name.replace("/", ".")
-            if "." not in module:
-                module = f"arm_traj_planner.{module}"
-            rows += 1
-            assert (cells[-1] == "yes") == (module in NODE_MODULES), (
-                f"ARCHITECTURE.md says {module} is{'' if cells[-1] == 'yes' else ' not'} ROS; "
-                "NODE_MODULES in test_core_imports.py disagrees"
-            )
-    assert rows >= 10
