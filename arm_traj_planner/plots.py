@@ -307,40 +307,41 @@ def plot_tool_path(
 
 def plot_residual(
     path: str | Path,
-    time: Sequence[float],
-    displacement: Sequence[float],
+    series: Sequence[tuple[str, Any, Any]],
     move_end: float,
-    frequencies: Sequence[float] = (),
-    residuals: Sequence[float] = (),
+    frequencies: Any = (),
+    residuals: Sequence[tuple[str, Any]] = (),
     band: tuple[float, float] | None = None,
-    series: Sequence[tuple[str, Sequence[float], Sequence[float]]] = (),
     title: str = "",
 ) -> Path:
-    """Left: the payload's displacement (m) against time, the move's end marked (what follows
-    is the residual). Right: the residual amplitude (m) against the slosh frequency (Hz), the
-    guarded band shaded. ``series`` adds more (label, time, displacement) lines on the left."""
-    figure = _figure(14, 5.5)
-    left, right = figure.subplots(1, 2)
-    left.plot(time, 1e3 * np.asarray(displacement, dtype=float), label="planned", **PLANNED_STYLE)
+    """The payload's displacement (m, drawn in mm) against time, one line per
+    (label, time s, displacement m) in ``series``, the move's end marked: what follows it is
+    the residual slosh. With ``frequencies`` (Hz) and ``residuals`` ((label, residual m at each
+    frequency), ...): a second panel, residual against the slosh mode's frequency, the guarded
+    ``band`` (Hz) shaded. Arrays are (N,) sequences or numpy arrays."""
+    with_spectrum = len(frequencies) > 0 and len(residuals) > 0
+    figure = _figure(14 if with_spectrum else 10, 5.5)
+    axes = figure.subplots(1, 2 if with_spectrum else 1)
+    left = axes[0] if with_spectrum else axes
     for label, t, values in series:
-        left.plot(t, 1e3 * np.asarray(values, dtype=float), label=label, linewidth=1.1)
+        left.plot(t, 1e3 * np.asarray(values, dtype=float), label=label, linewidth=1.3)
     left.axvline(move_end, color="tab:gray", linestyle="--", label="move ends")
     left.set_xlabel("time (s)")
     left.set_ylabel("payload displacement (mm)")
     left.grid(True, alpha=0.3)
     left.legend(loc="best")
-    left.set_title("payload displacement")
-    if len(frequencies):
-        right.plot(frequencies, 1e3 * np.asarray(residuals, dtype=float), **PLANNED_STYLE)
+    left.set_title("payload displacement against time")
+    if with_spectrum:
+        right = axes[1]
+        for label, values in residuals:
+            right.plot(frequencies, 1e3 * np.asarray(values, dtype=float), label=label)
         if band is not None:
             right.axvspan(*band, color="tab:green", alpha=0.15, label="guarded band")
-            right.legend(loc="best")
-        right.set_xlabel("slosh frequency (Hz)")
+        right.set_xlabel("slosh mode frequency (Hz)")
         right.set_ylabel("residual amplitude (mm)")
         right.grid(True, alpha=0.3)
+        right.legend(loc="best")
         right.set_title("residual against frequency")
-    else:
-        right.set_axis_off()
     figure.suptitle(title or "residual slosh")
     return _save(figure, Path(path))
 

@@ -121,14 +121,14 @@ def test_convergence_tool_path_and_residual(tmp_path):
     image(
         plots.plot_residual(
             tmp_path / "r.png",
-            t,
-            1e-3 * np.sin(8 * t),
+            [("a", t, 1e-3 * np.sin(8 * t)), ("b", t, 2e-3 * np.sin(8 * t))],
             3.0,
             np.linspace(2, 6, 50),
-            np.ones(50) * 1e-3,
+            [("a", np.ones(50) * 1e-3)],
             band=(3.6, 4.4),
         )
     )
+    image(plots.plot_residual(tmp_path / "r1.png", [("a", t, 1e-3 * np.sin(8 * t))], 3.0))
 
 
 @pytest.mark.parametrize(
