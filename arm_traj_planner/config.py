@@ -342,7 +342,7 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ),
     ParameterSpec(
         "identify_min_snr",
-        5.0,
+        3.0,
         "A fit counts only if its oscillation's RMS is this many times the residual's RMS.",
         low=1.0,
         high=1e6,
@@ -423,7 +423,7 @@ class PlannerConfig:
     identify_amplitude: float = 0.03
     identify_duration: float = 5.0
     identify_source: str = "auto"
-    identify_min_snr: float = 5.0
+    identify_min_snr: float = 3.0
 
     def values(self) -> dict[str, Any]:
         """The parameter values as a plain mapping (the inverse of :func:`build_config`)."""

@@ -25,7 +25,9 @@ from .planner import InvalidRequest, OutOfLimits, PlanningError, PlanRequest, Re
 
 FloatArray = NDArray[np.float64]
 
-DEFAULT_MIN_SNR = 5.0  # fitted oscillation RMS / residual RMS below this: the signal is noise
+# Fitted oscillation RMS / residual RMS below this: the signal is noise. Fits to pure white
+# noise give at most 0.3 (200 draws each of 300 and 1200 samples), so 3 keeps a 10x margin.
+DEFAULT_MIN_SNR = 3.0
 SOURCE_TOPICS = {"payload": "payload/displacement", "imu": "imu/data"}
 """Where the identification reads the liquid: ``payload`` (payload/displacement, the sim's
 sensor of the liquid itself), ``imu`` (imu/data: the tool's horizontal acceleration, which the

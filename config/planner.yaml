@@ -35,7 +35,7 @@
     identify_amplitude: 0.03     # m, run time-optimally, then back
     identify_duration: 5.0       # s of free decay recorded
     identify_source: auto        # payload/displacement, else imu/data (real arms: only the IMU)
-    identify_min_snr: 5.0        # fitted oscillation RMS / residual RMS needed
+    identify_min_snr: 3.0        # fitted oscillation RMS / residual RMS needed (noise alone: <= 0.3)
     weight_acceleration: 1.0
     weight_jerk: 0.1
     weight_duration: 0.0

@@ -1,0 +1,219 @@
+"""Slosh-mode identification on the simulated arm, through ROS: the full table of issue 9.
+
+    bash scripts/run.sh python bench/identify.py [--duration 5] [--quick]
+
+For each sim setting (4 Hz, zeta 0.02) and (2.5 Hz, zeta 0.05), with the sensors exact and with
+noise switched on (payload 0.2 mm, IMU 5e-6 m/s^2 white per sample), it starts a planner and a
+sim (240 Hz physics, paced in real time), calls identify_payload with source payload and imu,
+and prints the fitted f and zeta against the sim's own, with the fit's quality and the wall
+time (the machine's load only stretches the wall time: the arm's clock paces the run). Targets:
+f within 1 %, zeta within 25 %. Then, once with a realistic MEMS accelerometer noise
+(1e-3 m/s^2), the IMU route must answer INFEASIBLE (below the noise), not a wrong mode.
+
+Last, the planning check: for each setting, the default move planned for the identified mode
+and for the true one (objective residual_vibration, fitness model, one frequency), both run
+on a GantrySim with the true mode (this process, 240 Hz, the trial's 60 Hz payload sampling)
+and their residuals compared (target: within 20 %, or both under the sim's 0.2 um floor).
+That needs ``fitness: model`` residual_vibration; without it the section says so.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from arm_traj_planner import config as cfg
+from arm_traj_planner.bringup import launch
+from arm_traj_planner.client import PlannerClient
+from arm_traj_planner.measurement import residual_vibration
+from arm_traj_planner.planner import PlanningError, PlanRequest, ResultCode, plan
+from sim_bridge.gantry_sim import GantrySim, SimConfig
+
+START = (0.1, 0.1, 0.05, 0.0)
+GOAL = (0.4, 0.3, 0.15, 1.5708)
+MODES = ((4.0, 0.02), (2.5, 0.05))
+NOISE = {
+    "off": [],
+    "on": ["payload_noise_std:=0.0002", "imu_noise_std:=0.000005", "noise_seed:=11"],
+}
+MEMS_NOISE = ["imu_noise_std:=0.001", "noise_seed:=12"]
+RATE_HZ = 240.0
+LOGS = Path(tempfile.mkdtemp(prefix="bench_identify_"))
+SIM_FLOOR_M = 0.2e-6
+
+
+def sim_overrides(frequency: float, damping: float, noise: list[str]) -> list[str]:
+    return [
+        f"physics_rate_hz:={RATE_HZ}",
+        f"payload_frequency_hz:={frequency}",
+        f"payload_damping_ratio:={damping}",
+        *noise,
+    ]
+
+
+def identify_on(overrides: list[str], sources: tuple[str, ...], duration: float) -> list[Any]:
+    """Start a planner and a sim with ``overrides``, identify with each source; responses and
+    wall times."""
+    bringup = launch(sims=1, sim_overrides=overrides, log_dir=LOGS)
+    client = PlannerClient(f"bench_identify_{os.getpid()}")
+    try:
+        if not client.wait_ready(timeout=60.0):
+            raise RuntimeError(f"nodes did not come up: {bringup.failed()} (logs in {LOGS})")
+        results = []
+        for source in sources:
+            began = time.monotonic()
+            response = client.identify(timeout=120.0, source=source, duration=duration)
+            results.append((source, response, time.monotonic() - began))
+            # The arm is sent back after each run; let that move and its slosh pass.
+            client.wait_for_positions(list(START), 1e-3, timeout=10.0)
+            time.sleep(1.0)
+        return results
+    finally:
+        client.close()
+        bringup.stop()
+
+
+def residual_on_sim(trajectory: Any, frequency: float, damping: float) -> float:
+    """The residual (m) of ``trajectory`` run on a GantrySim with the given (true) mode, its
+    payload sampled at the trial's 60 Hz and measured as fitness: sim measures it."""
+    with GantrySim(
+        SimConfig(
+            physics_rate_hz=RATE_HZ, payload_frequency_hz=frequency, payload_damping_ratio=damping
+        )
+    ) as sim:
+        start = [float(v) for v in trajectory.at_time(np.array([0.0]))[0][0]]
+        sim.reset(start)
+        for _ in range(round(0.25 * RATE_HZ)):
+            sim.set_reference(start, [0.0] * 4, [0.0] * 4)
+            sim.step()
+        end = float(trajectory.duration)
+        times = np.arange(1, round((end + 1.0) * RATE_HZ) + 1) / RATE_HZ
+        positions, velocities, accelerations = trajectory.at_time(np.minimum(times, end))
+        displacement = []
+        for k, t in enumerate(times):
+            if t < end:
+                sim.set_reference(
+                    positions[k].tolist(), velocities[k].tolist(), accelerations[k].tolist()
+                )
+            else:
+                sim.set_reference(positions[-1].tolist(), [0.0] * 4, [0.0] * 4)
+            displacement.append(sim.step().payload_displacement.copy())
+    every = round(RATE_HZ / 60.0)
+    return residual_vibration(
+        times[every - 1 :: every], np.asarray(displacement)[every - 1 :: every], end
+    )
+
+
+def mode_plan(frequency: float, damping: float, seed: int) -> Any:
+    request = PlanRequest(
+        start=START,
+        goal=GOAL,
+        objective="residual_vibration",
+        fitness="model",
+        vibration_frequency=frequency,
+        vibration_damping=damping,
+        vibration_band=-1.0,  # one frequency: the identified (or true) one
+        seed=seed,
+    )
+    return plan(request, replace(cfg.PlannerConfig(), fitness="model"))
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--duration", type=float, default=5.0, help="s of free decay recorded")
+    parser.add_argument("--quick", action="store_true", help="noise on only, payload source")
+    arguments = parser.parse_args()
+    noises = ("on",) if arguments.quick else ("off", "on")
+    sources = ("payload",) if arguments.quick else ("payload", "imu")
+
+    rows, identified = [], {}
+    for frequency, damping in MODES:
+        for noise in noises:
+            overrides = sim_overrides(frequency, damping, NOISE[noise])
+            for source, response, wall in identify_on(overrides, sources, arguments.duration):
+                ok = response.error_code == ResultCode.SUCCESS
+                f_error = response.frequency_hz / frequency - 1.0 if ok else float("nan")
+                z_error = response.damping_ratio / damping - 1.0 if ok else float("nan")
+                meets = ok and abs(f_error) <= 0.01 and abs(z_error) <= 0.25
+                rows.append(
+                    (frequency, damping, noise, source, response, f_error, z_error, wall, meets)
+                )
+                if ok and noise == "on" and source == "payload":
+                    identified[(frequency, damping)] = (
+                        response.frequency_hz,
+                        response.damping_ratio,
+                    )
+    print(
+        f"identify_payload on the sim ({RATE_HZ:.0f} Hz physics, paced; {arguments.duration:g} s "
+        "of free decay); noise on = payload 0.2 mm, IMU 5e-6 m/s^2 per sample"
+    )
+    header = (
+        f"{'true f':>6} {'zeta':>5} {'noise':>5} {'source':>7} | {'f fit':>7} {'f err':>7} "
+        f"{'zeta fit':>8} {'z err':>6} {'R^2':>7} {'SNR':>7} {'n':>5} {'wall s':>6} target"
+    )
+    print(header)
+    print("-" * len(header))
+    for frequency, damping, noise, source, response, f_error, z_error, wall, meets in rows:
+        if response.error_code != ResultCode.SUCCESS:
+            name = ResultCode(int(response.error_code)).name
+            print(
+                f"{frequency:6.2f} {damping:5.3f} {noise:>5} {source:>7} | {name}: "
+                f"{response.message}"
+            )
+            continue
+        print(
+            f"{frequency:6.2f} {damping:5.3f} {noise:>5} {source:>7} | "
+            f"{response.frequency_hz:7.4f} {100 * f_error:+6.2f}% {response.damping_ratio:8.4f} "
+            f"{100 * z_error:+5.1f}% {response.r_squared:7.4f} {response.snr:7.3g} "
+            f"{response.samples:5d} {wall:6.1f} {'met' if meets else 'MISSED'}"
+        )
+
+    if not arguments.quick:
+        frequency, damping = MODES[0]
+        mems = identify_on(
+            sim_overrides(frequency, damping, MEMS_NOISE), ("imu",), arguments.duration
+        )
+        _, response, _ = mems[0]
+        answer = response.message or f"{response.frequency_hz:.4f} Hz"
+        print(
+            f"\nIMU with a MEMS accelerometer's noise (1e-3 m/s^2) at ({frequency} Hz, {damping}): "
+            f"{ResultCode(int(response.error_code)).name}: {answer}"
+        )
+
+    print(
+        "\nplanned for the identified mode vs the true one (default move, residual_vibration, "
+        "model fitness at one frequency; residual measured on a GantrySim with the true mode)"
+    )
+    try:
+        mode_plan(4.0, 0.02, seed=1)
+    except PlanningError as error:
+        print(f"  skipped: {error.code.name}: {error.message}")
+        return 0
+    for (frequency, damping), (f_fit, z_fit) in identified.items():
+        true_plan = mode_plan(frequency, damping, seed=1)
+        fit_plan = mode_plan(f_fit, z_fit, seed=1)
+        true_residual = residual_on_sim(true_plan.trajectory, frequency, damping)
+        fit_residual = residual_on_sim(fit_plan.trajectory, frequency, damping)
+        ratio = fit_residual / true_residual
+        meets = abs(ratio - 1.0) <= 0.2 or max(fit_residual, true_residual) < SIM_FLOOR_M
+        print(
+            f"  ({frequency} Hz, {damping}) identified ({f_fit:.4f} Hz, {z_fit:.4f}): "
+            f"residual {1e6 * fit_residual:.3f} um vs true mode's {1e6 * true_residual:.3f} um "
+            f"(ratio {ratio:.3f}; model fitness {fit_plan.fitness:.3g} vs {true_plan.fitness:.3g}) "
+            f"{'met' if meets else 'MISSED'}"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
