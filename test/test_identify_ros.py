@@ -107,3 +107,18 @@ def test_cli_without_a_planner_says_so_within_its_timeout():
     assert run.returncode == 4
     assert "UNREACHABLE" in run.stderr and "not available" in run.stderr
     assert time.monotonic() - began < 30.0
+
+
+def test_identify_after_a_sim_plan_wakes_the_arm_the_trials_left_frozen(ros_system):
+    _, client, _ = ros_system
+    trials = client.plan(
+        start=[0.1, 0.1, 0.05, 0.0],
+        goal=[0.4, 0.3, 0.15, 1.5708],
+        fitness="sim",
+        objective="residual_vibration",
+        optimizer="none",
+    )
+    assert trials.error_code == ResultCode.SUCCESS, trials.message
+    response = client.identify(timeout=60.0, duration=2.0)
+    assert response.error_code == ResultCode.SUCCESS, response.message
+    assert response.frequency_hz == pytest.approx(FREQUENCY_HZ, rel=0.01)
