@@ -376,6 +376,55 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
 
 PARAMETER_BY_NAME: dict[str, ParameterSpec] = {spec.name: spec for spec in PARAMETERS}
 
+#: Every parameter's unit, for the README's parameter table (scripts/parameter_table.py
+#: regenerates it; test_parameter_table.py fails if a parameter has no entry here or the
+#: README's table differs). "-" = dimensionless or a name.
+UNITS: dict[str, str] = {
+    "joint_names": "-",
+    "position_min": "m, m, m, rad",
+    "position_max": "m, m, m, rad",
+    "max_velocity": "m/s, rad/s",
+    "max_acceleration": "m/s², rad/s²",
+    "max_jerk": "m/s³, rad/s³",
+    "max_duration": "s",
+    "motion": "-",
+    "profile": "-",
+    "optimizer": "-",
+    "fitness": "-",
+    "objective": "-",
+    "sample_rate_hz": "Hz",
+    "tool_offset": "m",
+    "max_lateral_acceleration": "m/s²",
+    "optimizer_particles": "-",
+    "optimizer_iterations": "-",
+    "rtppso_w_min": "-",
+    "rtppso_w_max": "-",
+    "rtppso_alpha": "-",
+    "rtppso_beta": "-",
+    "optimizer_seed_closed_form": "-",
+    "optimizer_seed_baseline": "-",
+    "optimizer_separable": "-",
+    "sim_namespaces": "-",
+    "trial_reset": "-",
+    "trial_transport": "-",
+    "sim_timeout": "s",
+    "sim_settle_time": "s",
+    "sim_filter_cutoff_hz": "Hz",
+    "sim_search_radius": "fraction of range",
+    "payload_frequency_hz": "Hz",
+    "payload_damping_ratio": "-",
+    "payload_frequency_band": "fraction of f",
+    "identify_axis": "-",
+    "identify_amplitude": "m",
+    "identify_duration": "s",
+    "identify_source": "-",
+    "identify_min_snr": "-",
+    "action_max_goals": "-",
+    "weight_acceleration": "-",
+    "weight_jerk": "-",
+    "weight_duration": "-",
+}
+
 
 @dataclass(frozen=True)
 class PlannerConfig:
