@@ -11,10 +11,11 @@ f within 1 %, zeta within 25 %. Then, once with a realistic MEMS accelerometer n
 (1e-3 m/s^2), the IMU route must answer INFEASIBLE (below the noise), not a wrong mode.
 
 Last, the planning check: for each setting, the default move planned for the identified mode
-and for the true one (objective residual_vibration, fitness model, one frequency), both run
-on a GantrySim with the true mode (this process, 240 Hz, the trial's 60 Hz payload sampling)
-and their residuals compared (target: within 20 %, or both under the sim's 0.2 um floor).
-That needs ``fitness: model`` residual_vibration; without it the section says so.
+and for the true one (objective residual_vibration, fitness model, one frequency, with the
+shipped config/planner.yaml's profile and with ``shaped``), both run on a GantrySim with the
+true mode (this process, 240 Hz, the trial's 60 Hz payload sampling) and their residuals
+compared (target: within 20 %, or both under the sim's 0.2 um floor). That needs ``fitness:
+model`` residual_vibration; without it the section says so.
 """
 
 from __future__ import annotations
@@ -114,18 +115,25 @@ def residual_on_sim(trajectory: Any, frequency: float, damping: float) -> float:
     )
 
 
-def mode_plan(frequency: float, damping: float, seed: int) -> Any:
+def shipped_config() -> cfg.PlannerConfig:
+    """config/planner.yaml, as the node runs it, with model fitness."""
+    values = cfg.load_yaml_parameters(cfg.default_config_dir() / "planner.yaml")
+    return replace(cfg.build_config(values), fitness="model")
+
+
+def mode_plan(frequency: float, damping: float, profile: str, seed: int = 1) -> Any:
     request = PlanRequest(
         start=START,
         goal=GOAL,
         objective="residual_vibration",
         fitness="model",
+        profile=profile,
         vibration_frequency=frequency,
         vibration_damping=damping,
         vibration_band=-1.0,  # one frequency: the identified (or true) one
         seed=seed,
     )
-    return plan(request, replace(cfg.PlannerConfig(), fitness="model"))
+    return plan(request, shipped_config())
 
 
 def main() -> int:
@@ -191,27 +199,33 @@ def main() -> int:
         )
 
     print(
-        "\nplanned for the identified mode vs the true one (default move, residual_vibration, "
-        "model fitness at one frequency; residual measured on a GantrySim with the true mode)"
+        "\nplanned for the identified mode (noise on, payload) vs the true one: default move, "
+        "residual_vibration, model fitness at one frequency, config/planner.yaml; the residual "
+        "measured on a GantrySim with the true mode"
     )
+    profiles = [shipped_config().profile]
+    if "shaped" in cfg.PROFILES and "shaped" not in profiles:
+        profiles.append("shaped")
     try:
-        mode_plan(4.0, 0.02, seed=1)
+        mode_plan(*MODES[0], profiles[0])
     except PlanningError as error:
         print(f"  skipped: {error.code.name}: {error.message}")
         return 0
-    for (frequency, damping), (f_fit, z_fit) in identified.items():
-        true_plan = mode_plan(frequency, damping, seed=1)
-        fit_plan = mode_plan(f_fit, z_fit, seed=1)
-        true_residual = residual_on_sim(true_plan.trajectory, frequency, damping)
-        fit_residual = residual_on_sim(fit_plan.trajectory, frequency, damping)
-        ratio = fit_residual / true_residual
-        meets = abs(ratio - 1.0) <= 0.2 or max(fit_residual, true_residual) < SIM_FLOOR_M
-        print(
-            f"  ({frequency} Hz, {damping}) identified ({f_fit:.4f} Hz, {z_fit:.4f}): "
-            f"residual {1e6 * fit_residual:.3f} um vs true mode's {1e6 * true_residual:.3f} um "
-            f"(ratio {ratio:.3f}; model fitness {fit_plan.fitness:.3g} vs {true_plan.fitness:.3g}) "
-            f"{'met' if meets else 'MISSED'}"
-        )
+    for profile in profiles:
+        for (frequency, damping), (f_fit, z_fit) in identified.items():
+            true_plan = mode_plan(frequency, damping, profile)
+            fit_plan = mode_plan(f_fit, z_fit, profile)
+            true_residual = residual_on_sim(true_plan.trajectory, frequency, damping)
+            fit_residual = residual_on_sim(fit_plan.trajectory, frequency, damping)
+            ratio = fit_residual / true_residual
+            meets = abs(ratio - 1.0) <= 0.2 or max(fit_residual, true_residual) < SIM_FLOOR_M
+            print(
+                f"  {profile:>8} ({frequency} Hz, {damping}) identified ({f_fit:.4f} Hz, "
+                f"{z_fit:.4f}): {1e6 * fit_residual:.3f} um vs the true mode's "
+                f"{1e6 * true_residual:.3f} um, ratio {ratio:.3f} (model: "
+                f"{1e6 * fit_plan.fitness:.3f} vs {1e6 * true_plan.fitness:.3f} um) "
+                f"{'met' if meets else 'MISSED'}"
+            )
     return 0
 
 
