@@ -194,7 +194,7 @@ def fit_damped_sinusoid(
         (_linear_fit(tau, data, sigma, omega)[1], sigma, omega)
         for omega in omega0 + bin_width * np.array([-0.5, -0.25, 0.0, 0.25, 0.5])
         if omega > 0.0
-        for sigma in (sigma0, 0.5 * sigma0, 2.0 * sigma0 + 1e-3)
+        for sigma in (sigma0, 2.0 * sigma0 + 1e-3)
     ]
     _, sigma, omega = min(candidates)
     coefficients, cost = _linear_fit(tau, data, sigma, omega)
@@ -221,6 +221,7 @@ def fit_damped_sinusoid(
 
     damping = 1e-3
     iterations = 0
+    total = float(np.sum((data - data.mean(axis=0)) ** 2))
     residual, jacobian = residual_and_jacobian(params)
     for iterations in range(1, max_iterations + 1):  # noqa: B007 (reported)
         normal = jacobian.T @ jacobian
@@ -233,7 +234,10 @@ def fit_damped_sinusoid(
             improvement = (cost - trial_cost) / max(cost, 1e-300)
             params, residual, jacobian, cost = trial, trial_residual, trial_jacobian, trial_cost
             damping = max(damping / 3.0, 1e-9)
-            if improvement < 1e-12 or np.all(np.abs(step) <= 1e-12 * (np.abs(params) + 1e-12)):
+            # Converged: f and zeta move by less than 1e-9 of the frequency, the cost stalls,
+            # or the fit is exact to round-off (noise-free data: the cost keeps halving).
+            settled = max(abs(step[0]), abs(step[1])) <= 1e-9 * abs(params[1])
+            if settled or improvement < 1e-10 or cost <= 1e-24 * total:
                 break
         else:
             damping *= 4.0
@@ -247,7 +251,6 @@ def fit_damped_sinusoid(
     cosine, sine = _basis(tau, sigma, omega)
     fitted = cosine[:, None] * coefficients[0] + sine[:, None] * coefficients[1]
     residual_matrix = data - fitted - coefficients[2]
-    total = float(np.sum((data - data.mean(axis=0)) ** 2))
     residual_rms = float(np.sqrt(np.mean(residual_matrix**2)))
     signal_rms = float(np.sqrt(np.mean(fitted**2)))
     return DampedSinusoidFit(
