@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from arm_traj_interfaces.action import OptimizeTrajectory
 from arm_traj_interfaces.msg import TrialRecord
+from arm_traj_interfaces.srv import RunTrial
 from builtin_interfaces.msg import Duration, Time
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
@@ -89,6 +90,70 @@ def trial_record_msg(
     record.payload_stamps = _int64s(stamps_ns[2])
     record.payload_displacement = _doubles(samples.payload_displacement)
     return record
+
+
+def _point_times(times: Any) -> tuple[Any, Any]:
+    """(kept indices, time_from_start s) of sample times as trajectory_to_msg sends them:
+    rounded to the ns, points closer than a ns to the previous dropped (the exact end point
+    kept), and read back as a Duration is (sec + nanosec / 1e9), so a trial gets the same
+    point times whether the points travel as a message or as arrays."""
+    nanoseconds = np.round(np.asarray(times, dtype=np.float64) * NANOSECONDS).astype(np.int64)
+    keep = np.ones(nanoseconds.size, dtype=bool)
+    keep[1:] = np.diff(np.maximum.accumulate(nanoseconds)) > 0
+    if nanoseconds.size > 1 and not keep[-1]:
+        previous = int(np.flatnonzero(keep[:-1])[-1])
+        keep[previous], keep[-1] = False, True  # the exact end point, not its near twin
+    kept = nanoseconds[keep]
+    return np.flatnonzero(keep), kept // NANOSECONDS + (kept % NANOSECONDS) / NANOSECONDS
+
+
+def trial_request(
+    joint_names: Sequence[str],
+    samples: Samples,
+    start: Sequence[float],
+    settle_time: float,
+    stream: bool = False,
+) -> RunTrial.Request:
+    """A RunTrial request for the sampled trajectory (the arrays that a JointTrajectory of
+    the same samples would carry, see trajectory_to_msg)."""
+    kept, times = _point_times(samples.time)
+    request = RunTrial.Request()
+    request.positions = [float(v) for v in start]
+    request.joint_names = list(joint_names)
+    request.times = _doubles(times)
+    request.point_positions = _doubles(np.asarray(samples.positions)[kept])
+    request.point_velocities = _doubles(np.asarray(samples.velocities)[kept])
+    request.point_accelerations = _doubles(np.asarray(samples.accelerations)[kept])
+    request.settle_time = float(settle_time)
+    request.stream = bool(stream)
+    return request
+
+
+def trial_points(request: Any) -> tuple[list[str], Any, Any, Any, Any]:
+    """(joint_names, times (n,), positions (n, j), velocities and accelerations (n, j) or
+    () when not given) of a RunTrial request. Raises ValueError naming a field whose size
+    does not fit n x j."""
+    names = list(request.joint_names)
+    times = np.frombuffer(request.times, dtype=np.float64) if len(request.times) else np.zeros(0)
+    shape = (times.size, len(names))
+
+    def table(values: Any, label: str, required: bool) -> Any:
+        if not len(values) and not required:
+            return ()
+        data = np.frombuffer(values, dtype=np.float64) if len(values) else np.zeros(0)
+        if data.size != shape[0] * shape[1]:
+            raise ValueError(
+                f"{label} has {data.size} values, not {shape[0]} points x {shape[1]} joints"
+            )
+        return data.reshape(shape)
+
+    return (
+        names,
+        times,
+        table(request.point_positions, "point_positions", required=True),
+        table(request.point_velocities, "point_velocities", required=False),
+        table(request.point_accelerations, "point_accelerations", required=False),
+    )
 
 
 def seconds_since(stamps_ns: Any, start_ns: int) -> Any:

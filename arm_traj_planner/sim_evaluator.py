@@ -277,7 +277,12 @@ class SimChannel:
             self._start_after_return_move(message, start, duration, settle_time, timeout)
             return
         if self.transport == "record":
-            self._start_record(message, start, settle_time, timeout)
+            if not isinstance(message, RunTrial.Request):
+                raise TypeError("a 'record' arm runs RunTrial requests (conv.trial_request)")
+            message.positions = [float(v) for v in start]
+            message.settle_time = float(settle_time)
+            message.stream = self.stream_records
+            self._start_record(message, timeout)
             return
         response = self.reset(start, trial=True, settle_time=settle_time, timeout=timeout)
         # Stamp 0 = start on receipt, which for a frozen trial arm is its reset time.
@@ -335,13 +340,7 @@ class SimChannel:
         start_ns = stamp_ns + round(START_LEAD_S * 1e9)
         self._send(message, start_ns, duration + settle_time, stamp_ns=start_ns)
 
-    def _start_record(
-        self,
-        message: JointTrajectory,
-        start: Sequence[float],
-        settle_time: float,
-        timeout: float,
-    ) -> None:
+    def _start_record(self, request: Any, timeout: float) -> None:
         """Send the trial as one run_trial request; finish() waits for its reply."""
         if not self._run_trial.service_is_ready() and not self._run_trial.wait_for_service(
             timeout_sec=min(timeout, 1.0)
@@ -350,11 +349,6 @@ class SimChannel:
                 f"simulated arm '{self.label}' has no run_trial service (trial_transport "
                 "'record'); an arm without it needs trial_transport 'stream'"
             )
-        request = RunTrial.Request()
-        request.positions = [float(v) for v in start]
-        request.trajectory = message
-        request.settle_time = float(settle_time)
-        request.stream = self.stream_records
         if self.stream_records:  # collect the streams too, from whatever comes next
             with self._lock:
                 self._buffers = _Buffers()
@@ -461,7 +455,7 @@ class _Prepared:
     """A candidate ready to send: its message and what the run needs to know."""
 
     trajectory: Any
-    message: JointTrajectory
+    message: Any  # a JointTrajectory, or for a 'record' arm a RunTrial request
     start: list[float]
     duration: float
 
@@ -529,7 +523,7 @@ class SimEvaluator:
             channel = self.channels[channel_index]
             indices = jobs[channel_index]
             with self._channel_locks[channel_index]:
-                upcoming = self._prepare(trajectories[indices[0]])
+                upcoming = self._prepare(trajectories[indices[0]], channel)
                 pending: tuple[int, _Prepared, Recording] | None = None
                 for position, index in enumerate(indices):
                     if should_stop is not None and should_stop():
@@ -542,7 +536,7 @@ class SimEvaluator:
                     if pending is not None:
                         results[pending[0]] = self._measure(channel, *pending[1:])
                     if position + 1 < len(indices):
-                        upcoming = self._prepare(trajectories[indices[position + 1]])
+                        upcoming = self._prepare(trajectories[indices[position + 1]], channel)
                     recording = self._finish(channel, current, settle_time, timeout)
                     pending = (index, current, recording)
                 if pending is not None:
@@ -554,12 +548,19 @@ class SimEvaluator:
         joints = len(self.joint_names)
         return [unmeasured(joints) if result is None else result for result in results]
 
-    def _prepare(self, trajectory: Any) -> _Prepared:
+    def _prepare(self, trajectory: Any, channel: SimChannel) -> _Prepared:
+        """The candidate as ``channel`` takes it: a RunTrial request's arrays for a 'record'
+        arm (start and settle time are filled in when it is sent), else a JointTrajectory."""
         samples = sample(trajectory, self.sample_rate_hz)
+        start = samples.positions[0].tolist()
+        if channel.transport == "record":
+            message: Any = conv.trial_request(self.joint_names, samples, start, 0.0)
+        else:
+            message = conv.trajectory_to_msg(self.joint_names, samples)
         return _Prepared(
             trajectory=trajectory,
-            message=conv.trajectory_to_msg(self.joint_names, samples),
-            start=samples.positions[0].tolist(),
+            message=message,
+            start=start,
             duration=float(trajectory.duration),
         )
 

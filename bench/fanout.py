@@ -115,7 +115,7 @@ def _environment() -> dict[str, str]:
     return env
 
 
-def _cpu_seconds(pid: int) -> float:
+def cpu_seconds(pid: int) -> float:
     """User + system CPU time of a live process, s."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
@@ -242,7 +242,7 @@ def client_main(particles: int, iterations: int, seed: int, pids: dict[str, int]
             time.sleep(0.5)
         time.sleep(1.0)  # a second for every arm's run_trial to be matched too
         walls, results = [], []
-        cpu_before = {name: _cpu_seconds(pid) for name, pid in pids.items()}
+        cpu_before = {name: cpu_seconds(pid) for name, pid in pids.items()}
         for _ in range(REPEATS):
             began = time.perf_counter()
             response = client.plan(timeout=STEP_TIMEOUT_S, seed=seed, **fields)
@@ -252,7 +252,7 @@ def client_main(particles: int, iterations: int, seed: int, pids: dict[str, int]
                 return 1
             positions = [list(point.positions) for point in response.trajectory.points]
             results.append((response.fitness, positions))
-        cpu = {name: (_cpu_seconds(pid) - cpu_before[name]) / REPEATS for name, pid in pids.items()}
+        cpu = {name: (cpu_seconds(pid) - cpu_before[name]) / REPEATS for name, pid in pids.items()}
         print(
             json.dumps(
                 {

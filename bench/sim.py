@@ -1,18 +1,21 @@
-"""The simulated arm through ROS: real-time factor, evaluations/s, a 7x9 plan, tracking.
+"""The simulated arm through ROS: real-time factor, evaluations/s, fan-out, tracking.
 
-Run it inside the project's environment (it starts node processes):
+Run it inside the project's environment (it starts node processes; the fan-out part needs
+root for network namespaces and is skipped, saying why, without):
 
     bash scripts/run.sh python bench/sim.py
 
-Prints, each from this run:
-* the sim node's real-time factor in a trial (reset -> trajectory -> settled, through DDS, with
-  the payload and the trial sensor rates) at 240 Hz and 1 kHz, with the bare GantrySim core's
-  (same 4 s of physics, no ROS) in the same run as the reference, and their ratio;
-* candidate evaluations per second of ``fitness: sim`` through ROS (the planner node measures
-  a 7x9 RTPPSO plan of the default 3 s move on 1 and then 2 sim nodes), the plan's time and
-  the 2-node gain;
-* tracking of the default move executed in real time (1 kHz arm, paced): RMS and max joint
-  error against the plan, from /joint_states;
+Prints, each from this run (the machine may be shared: every ratio is against a reference
+measured in the same run, and CPU seconds per process are printed beside wall times):
+* one trial's real-time factor (reset -> trajectory -> settled, the default move, payload on)
+  at 240 Hz and 1 kHz: bare GantrySim (set_reference + step per step, and the whole trial as
+  one table through GantrySim.run), the sim node through ROS with the recording in one reply
+  (trial_transport record, the default) and with the streamed topics (stream); node / bare;
+* candidate evaluations per second of ``fitness: sim`` through ROS: a 7x9 RTPPSO plan at the
+  shipped defaults (config/*.yaml) on 1 arm, on 2 arms, and on 1 arm at 1 kHz; evaluations/s
+  per arm and per core, CPU seconds per evaluation of each process, the 2-arm gain;
+* the fan-out over DDS between two network namespaces (bench/fanout.py): gain and equality;
+* tracking of the default move executed in real time (1 kHz arm, paced) from /joint_states;
 * the measured peak accelerations (trial, 240 Hz and 1 kHz) against the planned ones.
 """
 
@@ -23,15 +26,19 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # bench/fanout.py
 
 import rclpy
 from arm_traj_interfaces.srv import PlanTrajectory
+from fanout import cpu_seconds, fanout_unavailable, print_fanout, run_fanout
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -51,6 +58,7 @@ GOAL = [0.4, 0.3, 0.15, 1.5708]
 JOINTS = ["joint_x", "joint_y", "joint_z", "joint_q"]
 SETTLE_S = 1.0
 TRIALS = 20
+REPEATS = 2  # plans per configuration; the best wall time is kept
 LOGS = Path(tempfile.mkdtemp(prefix="bench_sim_"))
 
 
@@ -60,12 +68,14 @@ def default_trajectory() -> Any:
     ).trajectory
 
 
-def bare_core_rtf(rate_hz: float, trajectory: Any, repeats: int = 3) -> float:
-    """RTF of GantrySim alone (payload on) over the move + settle time, best of ``repeats``."""
+def bare_core_rtf(rate_hz: float, trajectory: Any, repeats: int = 5) -> tuple[float, float]:
+    """RTFs of GantrySim alone (payload on) over the move + settle time, best of ``repeats``:
+    (set_reference + step every step, as before issue 12; the trial as one table, run())."""
     steps = round((trajectory.duration + SETTLE_S) * rate_hz)
     times = np.arange(steps) / rate_hz
     p, v, a = trajectory.at_time(np.minimum(times, trajectory.duration))
-    best = np.inf
+    every = tuple(max(1, round(rate_hz / r)) for r in (50.0, 120.0, 60.0))  # trial rates
+    best_steps = best_table = np.inf
     with GantrySim(SimConfig(physics_rate_hz=rate_hz)) as sim:
         for _ in range(repeats):
             sim.reset(START)
@@ -73,8 +83,12 @@ def bare_core_rtf(rate_hz: float, trajectory: Any, repeats: int = 3) -> float:
             for k in range(steps):
                 sim.set_reference(p[k].tolist(), v[k].tolist(), a[k].tolist())
                 sim.step()
-            best = min(best, time.perf_counter() - began)
-    return steps / rate_hz / best
+            best_steps = min(best_steps, time.perf_counter() - began)
+            sim.reset(START)
+            began = time.perf_counter()
+            sim.run(p, v, a, every)  # type: ignore[arg-type]
+            best_table = min(best_table, time.perf_counter() - began)
+    return steps / rate_hz / best_steps, steps / rate_hz / best_table
 
 
 def start_sim(name: str, overrides: list[str]) -> Bringup:
@@ -84,25 +98,41 @@ def start_sim(name: str, overrides: list[str]) -> Bringup:
     return bringup
 
 
-def node_trial_figures(node: Any, rate_hz: float, trajectory: Any) -> tuple[float, Any]:
-    """(median trial RTF through ROS, measurement) on a sim node at ``rate_hz``."""
+def node_trial_figures(node: Any, rate_hz: float, trajectory: Any) -> tuple[dict[str, float], Any]:
+    """({transport: median trial RTF through ROS}, measurement) on a sim node at ``rate_hz``,
+    the two transports' trials interleaved so that both see the same machine load."""
     name = f"bench_{int(rate_hz)}hz"
     sim = start_sim(name, [f"physics_rate_hz:={rate_hz}"])
-    evaluator = SimEvaluator(node, [name], JOINTS, 5.0, SETTLE_S, 100.0, 20.0)
+    # A node each: an evaluator's channel nodes are named after their parent.
+    parents = {t: rclpy.create_node(f"bench_sim_{t}") for t in ("record", "stream")}
+    evaluators = {
+        transport: SimEvaluator(
+            parent, [name], JOINTS, 5.0, SETTLE_S, 100.0, 20.0, transport=transport
+        )
+        for transport, parent in parents.items()
+    }
     try:
-        while not evaluator.channels[0].available():
+        while not all(e.channels[0].available() for e in evaluators.values()):
             time.sleep(0.1)
-        measurement = evaluator([trajectory])[0]
-        walls = []
-        prepared = evaluator._prepare(trajectory)
-        channel = evaluator.channels[0]
+        measurement = evaluators["record"]([trajectory])[0]
+        evaluators["stream"]([trajectory])  # warm both paths up
+        walls: dict[str, list[float]] = {transport: [] for transport in evaluators}
         for _ in range(TRIALS):
-            began = time.perf_counter()
-            channel.run(prepared.message, prepared.start, prepared.duration, SETTLE_S, 5.0)
-            walls.append(time.perf_counter() - began)
-        return (trajectory.duration + SETTLE_S) / float(np.median(walls)), measurement
+            for transport, evaluator in evaluators.items():
+                channel = evaluator.channels[0]
+                prepared = evaluator._prepare(trajectory, channel)
+                began = time.perf_counter()
+                channel.run(prepared.message, prepared.start, prepared.duration, SETTLE_S, 5.0)
+                walls[transport].append(time.perf_counter() - began)
+        return {
+            transport: (trajectory.duration + SETTLE_S) / float(np.median(times))
+            for transport, times in walls.items()
+        }, measurement
     finally:
-        evaluator.close()
+        for evaluator in evaluators.values():
+            evaluator.close()
+        for parent in parents.values():
+            parent.destroy_node()
         sim.stop()
 
 
@@ -111,28 +141,43 @@ def call(client: Any, timeout: float = 300.0, **fields: Any) -> Any:
     return call_service(client, PlanTrajectory.Request(start=START, goal=GOAL, **fields), timeout)
 
 
-def evaluations_per_second(node: Any, sims: int) -> tuple[float, float, int]:
-    """(evaluations/s, plan time s, evaluations) of a 7x9 RTPPSO fitness-sim plan."""
-    overrides = ["optimizer_particles:=7", "optimizer_iterations:=9"]
-    with launch(
-        sims,
-        planner_overrides=overrides,
-        sim_overrides=["physics_rate_hz:=240.0"],
-        log_dir=LOGS / f"sims{sims}",
-    ):
+@dataclass
+class PlanFigures:
+    """A fitness-sim plan at the defaults: best wall time of REPEATS, and per plan the
+    evaluations (+ the baseline) and the CPU seconds of each process."""
+
+    wall_s: float
+    evaluations: int
+    cpu_s: dict[str, float]
+
+    @property
+    def rate(self) -> float:
+        return self.evaluations / self.wall_s
+
+
+def plan_figures(node: Any, sims: int, sim_overrides: Sequence[str] = ()) -> PlanFigures:
+    """A 7x9 RTPPSO fitness-sim plan of the default move (seed 1) at the shipped defaults
+    (config/planner.yaml and sim.yaml; ``sim_overrides`` aside) on ``sims`` arms."""
+    with launch(sims, sim_overrides=sim_overrides, log_dir=LOGS / f"sims{sims}") as bringup:
         client = node.create_client(PlanTrajectory, "plan_trajectory")
-        client.wait_for_service(timeout_sec=60.0)
         deadline = time.monotonic() + 60.0
         while call(client, fitness="sim", optimizer="none").error_code != ResultCode.SUCCESS:
             assert time.monotonic() < deadline, "the sims did not come up"
             time.sleep(0.5)
-        began = time.perf_counter()
-        response = call(client, fitness="sim", seed=1)
-        elapsed = time.perf_counter() - began
-        assert response.error_code == ResultCode.SUCCESS, response.message
+        time.sleep(1.0)  # every arm matched, not only the first to answer
+        processes = {name: process.pid for name, process in bringup.processes}
+        cpu_before = {name: cpu_seconds(pid) for name, pid in processes.items()}
+        walls = []
+        for _ in range(REPEATS):
+            began = time.perf_counter()
+            response = call(client, fitness="sim", seed=1)
+            walls.append(time.perf_counter() - began)
+            assert response.error_code == ResultCode.SUCCESS, response.message
+        cpu = {
+            name: (cpu_seconds(pid) - cpu_before[name]) / REPEATS for name, pid in processes.items()
+        }
         node.destroy_client(client)
-        evaluations = response.evaluations + 1  # + the baseline
-        return evaluations / elapsed, elapsed, evaluations
+        return PlanFigures(min(walls), response.evaluations + 1, cpu)
 
 
 def real_time_tracking(node: Any, trajectory: Any) -> tuple[float, float]:
@@ -186,24 +231,51 @@ def main() -> int:
     spin = threading.Thread(target=executor.spin, daemon=True)
     spin.start()
     trajectory = default_trajectory()
-    print(f"machine: {os.cpu_count()} CPUs; logs in {LOGS}")
-    print("\n# Real-time factor: one trial of the default move (3 s + 1 s settle), payload on")
+    cores = os.cpu_count() or 1
+    print(f"machine: {cores} CPUs, load {os.getloadavg()[0]:.1f} (1 min); logs in {LOGS}")
+    print(
+        "\n# Real-time factor of one trial of the default move (3 s + 1 s settle), payload on;"
+        "\n# node: median of 20 trials through ROS, incl. the reset and its 0.25 s settle"
+    )
+    print(
+        f"{'rate':>7} {'bare steps':>11} {'bare run()':>11} {'node record':>12} "
+        f"{'node stream':>12} {'record/bare':>12} {'stream/bare':>12}"
+    )
     measured_peaks = {}
     for rate in (240.0, 1000.0):
-        bare = bare_core_rtf(rate, trajectory)
+        bare_steps, bare_table = bare_core_rtf(rate, trajectory)
         node_rtf, measurement = node_trial_figures(node, rate, trajectory)
         measured_peaks[rate] = measurement
         print(
-            f"{rate:6.0f} Hz: node through ROS {node_rtf:6.1f}x   bare GantrySim {bare:6.1f}x   "
-            f"node/bare {node_rtf / bare:.2f}"
+            f"{rate:5.0f}Hz {bare_steps:10.1f}x {bare_table:10.1f}x {node_rtf['record']:11.1f}x "
+            f"{node_rtf['stream']:11.1f}x {node_rtf['record'] / bare_steps:12.2f} "
+            f"{node_rtf['stream'] / bare_steps:12.2f}"
         )
-    print("\n# fitness sim through ROS: 7x9 RTPPSO plan of the default move, 240 Hz arms")
-    rates = {}
-    for sims in (1, 2):
-        rate, elapsed, evaluations = evaluations_per_second(node, sims)
-        rates[sims] = rate
-        print(f"{sims} sim node(s): {rate:5.2f} evaluations/s ({evaluations} in {elapsed:.2f} s)")
-    print(f"gain of 2 sim nodes over 1: {rates[2] / rates[1]:.2f}x")
+    print(
+        "\n# fitness sim through ROS: 7x9 RTPPSO plan of the default move at the shipped "
+        f"defaults (best of {REPEATS}; CPU s per plan by process)"
+    )
+    runs = {
+        "1 arm, 240 Hz (shipped)": (1, plan_figures(node, 1)),
+        "2 arms, 240 Hz": (2, plan_figures(node, 2)),
+        "1 arm, 1 kHz": (1, plan_figures(node, 1, ["physics_rate_hz:=1000.0"])),
+    }
+    for label, (arms, figures) in runs.items():
+        cpu = ", ".join(f"{name} {seconds:.2f}" for name, seconds in figures.cpu_s.items())
+        total_cpu = sum(figures.cpu_s.values())
+        print(
+            f"{label:24s}: {figures.wall_s:5.2f} s, {figures.rate:5.1f} evaluations/s "
+            f"({figures.rate / arms:5.1f} per arm, {figures.rate / cores:5.1f} per core, "
+            f"{figures.evaluations / total_cpu:5.1f} per CPU s); CPU s: {cpu}"
+        )
+    one, two = runs["1 arm, 240 Hz (shipped)"][1], runs["2 arms, 240 Hz"][1]
+    print(f"gain of 2 arms over 1 on this machine ({cores} cores): {one.wall_s / two.wall_s:.2f}x")
+    print("\n# Fan-out over DDS to an arm on another host (two network namespaces)")
+    reason = fanout_unavailable()
+    if reason is None:
+        print_fanout(run_fanout(log_dir=LOGS / "fanout"), 7, 9)
+    else:
+        print(f"skipped: {reason}")
     print("\n# Tracking: the default move executed in real time (1 kHz, paced)")
     rms, worst = real_time_tracking(node, trajectory)
     print(f"RMS joint error {rms * 1e3:.3f} mm|mrad, max {worst * 1e3:.3f} mm|mrad")

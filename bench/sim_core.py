@@ -10,16 +10,23 @@ recording at the trial sensor rates).
 Real-time factor (RTF) = simulated seconds / wall-clock seconds; best of ``--repeats`` runs
 (the minimum is the least disturbed by other processes on the machine).
 
-Usage: ``.venv/bin/python bench/sim_core.py [--repeats 5] [--json out.json]``
+``--against REV`` also loads ``sim_bridge/gantry_sim.py`` as it was at git revision REV and
+times its step loop interleaved with today's (same process, same moments of machine load), so
+the speed-up is measured in one run even on a shared machine.
+
+Usage: ``.venv/bin/python bench/sim_core.py [--repeats 5] [--json out.json] [--against REV]``
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import math
 import os
+import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 
@@ -118,11 +125,60 @@ def bench_rate(rate_hz: float, repeats: int) -> dict[str, float]:
     return results
 
 
+def load_gantry_sim_at(revision: str) -> object:
+    """sim_bridge/gantry_sim.py as it was at git ``revision``, as a module of its own."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    source = subprocess.run(
+        ["git", "-C", root, "show", f"{revision}:sim_bridge/gantry_sim.py"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    path = os.path.join(tempfile.mkdtemp(prefix="gantry_sim_at_"), "gantry_sim_before.py")
+    with open(path, "w", encoding="utf-8") as out:
+        out.write(source)
+    spec = importlib.util.spec_from_file_location("gantry_sim_before", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up by name
+    spec.loader.exec_module(module)
+    return module
+
+
+def against(revision: str, repeats: int) -> None:
+    """Steps/s of the set_reference + step loop, REV's GantrySim against today's, interleaved."""
+    before = load_gantry_sim_at(revision)
+    print(f"\nset_reference + step, payload on: GantrySim at {revision} against now, interleaved")
+    for rate_hz in (240.0, 1000.0):
+        references = quintic_references(rate_hz)
+        sims = {
+            "before": before.GantrySim(before.SimConfig(physics_rate_hz=rate_hz)),  # type: ignore[attr-defined]
+            "now": GantrySim(SimConfig(physics_rate_hz=rate_hz)),
+        }
+        best = dict.fromkeys(sims, math.inf)
+        for _ in range(repeats):
+            for name, sim in sims.items():
+                sim.reset(START)
+                began = time.perf_counter()
+                for position, velocity, acceleration in references:
+                    sim.set_reference(position, velocity, acceleration)
+                    sim.step()
+                best[name] = min(best[name], time.perf_counter() - began)
+        for sim in sims.values():
+            sim.close()
+        steps = len(references)
+        print(
+            f"{rate_hz:5.0f}Hz: before {steps / best['before']:8.0f} steps/s, now "
+            f"{steps / best['now']:8.0f} steps/s: {best['before'] / best['now']:.2f}x"
+        )
+
+
 def main() -> None:
     """Run the benchmark and print a table (optionally also JSON)."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     parser.add_argument("--repeats", type=int, default=5, help="runs per case (best is kept)")
     parser.add_argument("--json", help="also write the results to this JSON file")
+    parser.add_argument("--against", metavar="REV", help="also time GantrySim at git REV")
     args = parser.parse_args()
 
     all_results = [bench_rate(rate, args.repeats) for rate in (240.0, 1000.0)]
@@ -147,6 +203,8 @@ def main() -> None:
             f"{'':>7} (move end: max |error| {end_error_mm:.3f} mm|mrad, "
             f"payload displacement {payload_mm:.3f} mm)"
         )
+    if args.against:
+        against(args.against, args.repeats)
     if args.json:
         with open(args.json, "w", encoding="utf-8") as out:
             json.dump(all_results, out, indent=2)

@@ -1065,6 +1065,11 @@ class GantrySim:
         Raises:
             RuntimeError: the simulator is closed.
         """
+        self._advance()
+        return self.state
+
+    def _advance(self) -> None:
+        """``step()`` without building the state that it returns."""
         client = self._client_id
         if client is None:
             raise RuntimeError("GantrySim is closed")
@@ -1110,7 +1115,6 @@ class GantrySim:
         self._step_count += 1
         self._efforts = efforts
         self._read_back(first=False)
-        return self.state
 
     def run(
         self,
@@ -1171,7 +1175,7 @@ class GantrySim:
             self._reference_position = position
             self._reference_velocity = velocity
             self._reference_acceleration = acceleration
-            self.step()
+            self._advance()
             last = step == steps
             if last or step % joint_every == 0:
                 joints.append((step, self._q, self._qd, self._efforts))

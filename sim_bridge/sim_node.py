@@ -345,9 +345,7 @@ class SimNode(Node):
             settle_time = float(request.settle_time)
             if not 0.0 <= settle_time <= 60.0:
                 raise ValueError(f"settle_time must be in [0, 60] s, got {settle_time}")
-            names, times, points_p, points_v, points_a = conv.trajectory_from_msg(
-                request.trajectory
-            )
+            names, times, points_p, points_v, points_a = conv.trial_points(request)
             points = validate(
                 self.joint_names,
                 names,
@@ -357,7 +355,6 @@ class SimNode(Node):
                 points_a,
                 self.position_min,
                 self.position_max,
-                efforts=conv.trajectory_efforts_from_msg(request.trajectory),
             )
             with self._lock:
                 self._advance_time_base()

@@ -37,9 +37,10 @@ def arm(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[object, obje
     if not rclpy.ok():
         rclpy.init()
     client = PlannerClient("record_test_client")
+    stream_parent = rclpy.create_node("record_test_streams")  # channel nodes take its name
     evaluators = [
-        SimEvaluator(client.node, [NAMESPACE], JOINTS, 5.0, 1.0, 100.0, 20.0, transport=t)
-        for t in ("record", "stream")
+        SimEvaluator(parent, [NAMESPACE], JOINTS, 5.0, 1.0, 100.0, 20.0, transport=transport)
+        for parent, transport in ((client.node, "record"), (stream_parent, "stream"))
     ]
     try:
         deadline = time.monotonic() + 60.0
@@ -50,6 +51,7 @@ def arm(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[object, obje
     finally:
         for evaluator in evaluators:
             evaluator.close()
+        stream_parent.destroy_node()
         client.close()
         sim.stop()
 
@@ -73,7 +75,7 @@ def test_record_and_streams_of_one_trial_give_the_same_measurement(arm) -> None:
         measurement = record([default_move()])[0]
     finally:
         channel.stream_records = False
-    prepared = record._prepare(default_move())
+    prepared = record._prepare(default_move(), channel)
     channel.stream_records = True
     try:
         recorded = channel.run(prepared.message, prepared.start, prepared.duration, 1.0, 5.0)
@@ -123,3 +125,33 @@ def test_bad_trial_is_refused_with_the_reason(arm) -> None:
         time.sleep(0.01)
     assert not future.result().success
     assert "positions needs 4 values" in future.result().message
+    request.positions = START
+    request.joint_names = JOINTS
+    request.times = [0.0, 0.5, 1.0]
+    request.point_positions = [0.1] * 5
+    reply = channel._run_trial.call_async(request)
+    deadline = time.monotonic() + 10.0
+    while not reply.done():
+        assert time.monotonic() < deadline
+        time.sleep(0.01)
+    assert not reply.result().success
+    assert "point_positions has 5 values, not 3 points x 4 joints" in reply.result().message
+
+
+def test_trial_arrays_carry_what_the_trajectory_message_carries() -> None:
+    """conv.trial_request against conv.trajectory_to_msg for the same samples: the same
+    points, the same time_from_start as the arm reads it, near-duplicate end dropped alike."""
+    from arm_traj_planner import ros_conversions as conv
+    from arm_traj_planner.trajectory import Samples
+
+    times = np.array([0.0, 0.01, 0.02, 0.03, 0.03 + 2e-10])  # the end within a ns
+    positions = np.column_stack([times * (joint + 1) for joint in range(4)])
+    samples = Samples(times, positions, positions * 2.0, positions * 3.0)
+    message = conv.trajectory_to_msg(JOINTS, samples)
+    names, point_times, p, v, a = conv.trial_points(conv.trial_request(JOINTS, samples, START, 1.0))
+    assert names == JOINTS
+    expected = [conv.duration_seconds(point.time_from_start) for point in message.points]
+    assert point_times.tolist() == expected and len(expected) == 4
+    assert np.array_equal(p, [list(point.positions) for point in message.points])
+    assert np.array_equal(v, [list(point.velocities) for point in message.points])
+    assert np.array_equal(a, [list(point.accelerations) for point in message.points])
