@@ -346,6 +346,43 @@ def plot_residual(
     return _save(figure, Path(path))
 
 
+def plot_boxes(
+    path: str | Path,
+    groups: Sequence[tuple[str, Sequence[float]]],
+    xlabel: str,
+    title: str,
+    references: Sequence[tuple[str, float]] = (),
+) -> Path:
+    """One horizontal box per (label, values over seeds) (median, quartiles, whiskers at 1.5
+    IQR, every seed as a dot), with vertical reference lines (label, value), e.g. the
+    baseline ('before') and a closed-form floor. For the paper's Tables 1-2 over seeds."""
+    figure = _figure(11, 0.55 * len(groups) + 2.2)
+    ax = figure.subplots()
+    values = [np.asarray(v, dtype=float) for _, v in groups]
+    positions = np.arange(len(groups), 0, -1)
+    ax.boxplot(values, positions=positions, vert=False, widths=0.6, showfliers=False)
+    for position, data in zip(positions, values, strict=True):
+        jitter = np.linspace(-0.15, 0.15, data.size) if data.size > 1 else np.zeros(1)
+        ax.scatter(data, position + jitter, s=10, color="tab:blue", alpha=0.6, zorder=3)
+    styles = ("--", ":", "-.")
+    colors = ("tab:gray", "tab:green", "tab:red")
+    for index, (label, value) in enumerate(references):
+        if math.isfinite(value):
+            ax.axvline(
+                value,
+                linestyle=styles[index % 3],
+                color=colors[index % 3],
+                label=f"{label} {value:.4g}",
+            )
+    ax.set_yticks(positions, [label for label, _ in groups])
+    ax.set_xlabel(xlabel)
+    ax.grid(True, axis="x", alpha=0.3)
+    if references:
+        ax.legend(loc="best")
+    ax.set_title(title)
+    return _save(figure, Path(path))
+
+
 def plot_plan_result(result: Any, request: Any, config: Any, directory: str | Path) -> list[Path]:
     """What ``plan --plot DIR`` writes: the profiles, the convergence (this run, and RTPPSO,
     PSO and GA at the same seed and budget for comparison, with the baseline and the closed

@@ -25,6 +25,7 @@ Sections (all by default; pick with --sections):
 Usage::
 
     .venv/bin/python bench/paper_tables.py [--seeds 30] [--sections quality cycloidal ...]
+        [--plot DIR]   # Tables 1-2 as box plots over the seeds (PNG)
 """
 
 from __future__ import annotations
@@ -284,7 +285,7 @@ def _compare_rtppso_pso(
     return lines
 
 
-def impact_table(seeds: int, objective: str) -> None:
+def impact_table(seeds: int, objective: str, plot_dir: Path | None = None) -> None:
     """Table 1 analogue: peak jerk before (baseline) and after, for every method."""
     config = bench_config()
     j_max = np.array(config.max_jerk)
@@ -308,10 +309,12 @@ def impact_table(seeds: int, objective: str) -> None:
     )
     rows: list[list[str]] = []
     sentences: list[str] = []
+    boxes: list[tuple[str, list[float]]] = []
 
     def add(label: str, outcomes: list[Outcome]) -> None:
         raw_after = [raw(o) for o in outcomes]
         norm_after = [normalised(o) for o in outcomes]
+        boxes.append((label, norm_after))
         rows.append(
             [
                 label,
@@ -359,6 +362,20 @@ def impact_table(seeds: int, objective: str) -> None:
         ],
         rows,
     )
+    if plot_dir is not None:
+        from arm_traj_planner.plots import plot_boxes
+
+        path = plot_boxes(
+            plot_dir / f"table1_{objective}.png",
+            boxes,
+            "impact after: max_i peak |j_i| / j_max_i (lower is smoother)",
+            f"Table 1 analogue over {seeds} seeds: impact (peak jerk), objective {objective}",
+            [
+                ("before (baseline)", normalised(before)),
+                ("floor 32D/T^3", float(np.max(jerk_floor / j_max))),
+            ],
+        )
+        print(f"plot: {path}")
     if objective != "peak_jerk":
         print(f"  jerk is not the objective here ({objective}): a LOWER jerk means the optimiser")
         print("  stopped FURTHER from the peak-|a| optimum, which runs at the jerk limit, so the")
@@ -374,7 +391,7 @@ def _ruckig_outcome(config: PlannerConfig, minimum_duration: float | None) -> Ou
     )
 
 
-def time_table(seeds: int) -> None:
+def time_table(seeds: int, plot_dir: Path | None = None) -> None:
     """Table 2 analogue: duration before (baseline, 2.5 s) and after, objective duration."""
     config = bench_config()
     fields = {"objective": "duration", "max_duration": TABLE2_MAX_DURATION}
@@ -388,9 +405,11 @@ def time_table(seeds: int) -> None:
     print("Before = the baseline (one-third rule at max_duration). Cells: median [IQR] s.")
     rows: list[list[str]] = []
     sentences: list[str] = []
+    boxes: list[tuple[str, list[float]]] = []
 
     def add(label: str, outcomes: list[Outcome]) -> None:
         after = [o.duration for o in outcomes]
+        boxes.append((label, after))
         rows.append(
             [
                 label,
@@ -429,6 +448,17 @@ def time_table(seeds: int) -> None:
     except ImportError:
         pass
     print_table(["method", "before s", "after s", "reduction", "after / T_min", "fell back"], rows)
+    if plot_dir is not None:
+        from arm_traj_planner.plots import plot_boxes
+
+        path = plot_boxes(
+            plot_dir / "table2_duration.png",
+            boxes,
+            "move time after (s)",
+            f"Table 2 analogue over {seeds} seeds: move time, objective duration",
+            [("before (baseline)", before.duration), ("T_min", problem.family.shortest)],
+        )
+        print(f"plot: {path}")
     print("\n".join(sentences))
     print()
 
@@ -437,6 +467,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--seeds", type=int, default=30)
     parser.add_argument("--sections", nargs="+", choices=SECTIONS, default=list(SECTIONS))
+    parser.add_argument(
+        "--plot", type=Path, default=None, metavar="DIR", help="Tables 1-2 as box plots (PNG)"
+    )
     arguments = parser.parse_args(argv)
     began = time.perf_counter()
     for section in arguments.sections:
@@ -445,11 +478,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         elif section == "cycloidal":
             section_cycloidal(arguments.seeds)
         elif section == "table1":
-            impact_table(arguments.seeds, "peak_jerk")
+            impact_table(arguments.seeds, "peak_jerk", arguments.plot)
         elif section == "table1_accel":
-            impact_table(arguments.seeds, "peak_accel_normalized")
+            impact_table(arguments.seeds, "peak_accel_normalized", arguments.plot)
         elif section == "table2":
-            time_table(arguments.seeds)
+            time_table(arguments.seeds, arguments.plot)
     print(f"(bench wall time {time.perf_counter() - began:.1f} s)")
     return 0
 

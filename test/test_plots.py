@@ -160,3 +160,8 @@ def test_plan_plot_writes_the_figures(tmp_path, capsys, arguments, files):
     for name in files:
         image(tmp_path / name)
     assert "plot:" in capsys.readouterr().err
+
+
+def test_box_plot_of_seeds(tmp_path):
+    groups = [("a 7x9", [1.0, 1.2, 0.9, 1.1]), ("closed form", [0.8])]
+    image(plots.plot_boxes(tmp_path / "b.png", groups, "x (s)", "t", [("before", 2.0)]))
