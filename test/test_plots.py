@@ -54,6 +54,7 @@ def synthetic_recording(result, tool_offset: float) -> Recording:
     )
 
 
+@pytest.mark.slow  # renders figures: seconds each
 def test_profiles_with_a_measured_run_and_the_imu_against_the_plan(tmp_path):
     result = plan(PlanRequest(start=START, goal=GOAL, optimizer="analytic"), CONFIG)
     signals = plots.signals_from_trajectory(result.trajectory)
@@ -96,6 +97,7 @@ def test_signals_from_samples_differentiate_the_accelerations():
     assert np.allclose(signals.jerks, 3.0)
 
 
+@pytest.mark.slow  # renders figures: seconds each
 def test_convergence_tool_path_and_residual(tmp_path):
     image(
         plots.plot_convergence(
@@ -131,6 +133,7 @@ def test_convergence_tool_path_and_residual(tmp_path):
     image(plots.plot_residual(tmp_path / "r1.png", [("a", t, 1e-3 * np.sin(8 * t))], 3.0))
 
 
+@pytest.mark.slow  # renders figures: seconds each
 @pytest.mark.parametrize(
     ("arguments", "files"),
     [

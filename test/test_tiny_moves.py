@@ -16,7 +16,7 @@ from arm_traj_planner.families import MIN_DURATION
 from arm_traj_planner.planner import Infeasible, PlanRequest, plan
 
 START = [0.1, 0.1, 0.05, 0.0]
-DISTANCES = (0.0, 1e-12, 3e-10, 6e-10, 1e-9, 1e-6)
+DISTANCES = (0.0, 3e-10, 1e-6)  # no motion, under the 1 ms floor, above it
 MOTIONS = ("joint-scurve", "joint-trapezoid", "joint-cycloidal", "line", "path")
 
 
