@@ -19,9 +19,9 @@ GOAL = (0.4, 0.3, 0.15, 1.5708)
 CONFIG = PlannerConfig()
 
 
-def image(path):
+def image(path, min_height: int = 400):
     data = matplotlib.image.imread(path)
-    assert data.ndim == 3 and data.shape[0] >= 400 and data.shape[1] >= 600
+    assert data.ndim == 3 and data.shape[0] >= min_height and data.shape[1] >= 600
     assert float(np.std(data[..., :3])) > 0.01  # something was drawn, not a blank canvas
     return data
 
@@ -167,4 +167,5 @@ def test_plan_plot_writes_the_figures(tmp_path, capsys, arguments, files):
 
 def test_box_plot_of_seeds(tmp_path):
     groups = [("a 7x9", [1.0, 1.2, 0.9, 1.1]), ("closed form", [0.8])]
-    image(plots.plot_boxes(tmp_path / "b.png", groups, "x (s)", "t", [("before", 2.0)]))
+    # Two boxes: a short figure (its height grows with the boxes).
+    image(plots.plot_boxes(tmp_path / "b.png", groups, "x (s)", "t", [("before", 2.0)]), 300)
