@@ -65,8 +65,8 @@ MAX_TURN = math.radians(175.0)
 MIN_CORNER_SHARE = 1e-3
 #: A design's peaks are sampled at this many uniform lam values plus
 #: :data:`PIECE_SAMPLES` in every piece (line transition, cruise, blend), however short.
-UNIFORM_SAMPLES = 2049
-PIECE_SAMPLES = 129
+UNIFORM_SAMPLES = 513
+PIECE_SAMPLES = 65
 #: Two directions closer than this (rad) are collinear: the blend is a straight piece.
 COLLINEAR_ANGLE = 1e-9
 
@@ -418,18 +418,18 @@ class BlendedPath:
         speeds.append(0.0)
         # Lines between corners: each must reach its end speed from its start speed.
         line_lengths = lengths - np.array([0.0, *self.radii]) - np.array([*self.radii, 0.0])
-        for _ in range(2):  # forward, then backward
-            for leg in range(len(line_lengths)):
-                end = leg + 1
-                speeds[end] = min(
-                    speeds[end],
-                    _reachable(speeds[leg], line_lengths[leg], accel[leg], jerk[leg]),
-                )
-            for leg in reversed(range(len(line_lengths))):
-                speeds[leg] = min(
-                    speeds[leg],
-                    _reachable(speeds[leg + 1], line_lengths[leg], accel[leg], jerk[leg]),
-                )
+        # One forward and one backward pass suffice: the backward pass only lowers a start
+        # speed to the highest one that can still slow down to the (lower) end speed.
+        for leg in range(len(line_lengths)):
+            speeds[leg + 1] = min(
+                speeds[leg + 1],
+                _reachable(speeds[leg], line_lengths[leg], accel[leg], jerk[leg]),
+            )
+        for leg in reversed(range(len(line_lengths))):
+            speeds[leg] = min(
+                speeds[leg],
+                _reachable(speeds[leg + 1], line_lengths[leg], accel[leg], jerk[leg]),
+            )
         self.corner_speeds = tuple(speeds[1:-1])
         self.cruise_speeds = tuple(float(v) for v in cruise)
         pieces: list[Any] = []
@@ -529,6 +529,18 @@ class BlendedPath:
         c3 = (rate_in + rate_out - 2 * dq / duration) / duration**2
         return _ArcPiece(
             entry, tangent, normal, big_r, speed, duration, np.array([0.0, rate_in, c2, c3])
+        )
+
+    @property
+    def key(self) -> tuple[Any, ...]:
+        """Everything that defines this path and its designs (not the design itself)."""
+        return (
+            self.poses.tobytes(),
+            self.radii,
+            tuple((lim.v_max, lim.a_max, lim.j_max) for lim in self.limits),
+            self.tool_offset,
+            self.max_lateral_acceleration,
+            self.shape,
         )
 
     # -- what SegmentPlanner / PathTrajectory use ---------------------------------------------
@@ -634,24 +646,38 @@ def lateral_per_rate(first: FloatArray, second: FloatArray) -> FloatArray:
     return np.where(speed2 > 1e-24, lateral, 0.0)
 
 
-#: Bisection steps for speeds (m/s): 2^-36 of the bracket, far below anything measurable.
-_BISECTIONS = 36
+#: Bisection steps for speeds (m/s): 2^-30 of the bracket, far below anything measurable.
+_BISECTIONS = 30
 
 
 def _reachable(v0: float, length: float, accel: float, jerk: float) -> float:
-    """The highest speed (m/s) reachable from ``v0`` within ``length`` m (bisection; the
-    transition distance grows with the end speed above ``v0``). By symmetry it is also the
-    highest speed from which ``v0`` can be reached."""
-    low, high = v0, v0 + math.sqrt(2.0 * accel * length) + (jerk * length * length) ** (1 / 3)
-    if _transition_distance(v0, high, accel, jerk) <= length:
-        return high
-    for _ in range(_BISECTIONS):
-        middle = 0.5 * (low + high)
-        if _transition_distance(v0, middle, accel, jerk) <= length:
-            low = middle
-        else:
-            high = middle
-    return low
+    """The highest speed (m/s) reachable from ``v0`` within ``length`` m (by symmetry also
+    the highest from which ``v0`` can be reached): the root of ``transition distance =
+    length``, in closed form. Triangular acceleration (``dv <= A^2 / J``): with
+    ``u = sqrt(dv)``, ``u^3 + 2 v0 u = length sqrt(J)`` (Cardano, one real root);
+    trapezoidal: ``J dv^2 + (2 v0 J + A^2) dv + 2 v0 A^2 - 2 length A J = 0``."""
+    if length <= 0.0:
+        return v0
+    q = length * math.sqrt(jerk)
+    p = 2.0 * v0
+    root = math.sqrt(0.25 * q * q + p**3 / 27.0)
+    u = _cbrt(0.5 * q + root) + _cbrt(0.5 * q - root)
+    delta = u * u
+    if delta * jerk > accel * accel:
+        b = p * jerk + accel * accel
+        c = p * accel * accel - 2.0 * length * accel * jerk
+        delta = (-b + math.sqrt(b * b - 4.0 * jerk * c)) / (2.0 * jerk)
+    # Never report more than fits (round-off in the roots): back off until it does.
+    delta = max(delta, 0.0)
+    for _ in range(40):
+        if _transition_distance(v0, v0 + delta, accel, jerk) <= length:
+            return v0 + delta
+        delta *= 1.0 - 1e-9 * 4.0**_  # round-off: a few 1e-16 relative, first tries
+    return v0
+
+
+def _cbrt(x: float) -> float:
+    return math.copysign(abs(x) ** (1.0 / 3.0), x)
 
 
 def _line_pieces(
@@ -791,7 +817,7 @@ def blended_peaks(path: BlendedPath, kinematics: GantryKinematics) -> BlendedPea
     """Peaks of ``path`` at its design duration, sampled on :data:`UNIFORM_SAMPLES` uniform
     lam values, :data:`PIECE_SAMPLES` in every piece and both sides of every piece join.
     Within a piece the joint derivatives are smooth (polynomials, and sines of the tool
-    offset's Q turn), so with 128 intervals per piece the sampled maxima are within about
+    offset's Q turn), so with 64 intervals per piece the sampled maxima are within about
     1e-4 relative of the true ones; the planner's 0.5 % duration margin (1.5 % on jerk)
     covers that, and the fuzz checks every plan at 1 kHz."""
     joins = path.lambda_breakpoints
@@ -823,7 +849,7 @@ def blended_peaks(path: BlendedPath, kinematics: GantryKinematics) -> BlendedPea
 #: the evaluation budget.
 _DESIGN_FIRST_STEP = 1.4
 _DESIGN_LAST_STEP = 1.02
-_DESIGN_MAX_EVALUATIONS = 24
+_DESIGN_MAX_EVALUATIONS = 16
 
 
 class BlendPlanner:

@@ -15,6 +15,9 @@ on a dense grid (cartesian.SegmentPlanner). There is no closed-form optimum eith
 
 from __future__ import annotations
 
+import math
+import threading
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -84,8 +87,34 @@ class PathCandidate:
     def jerk_at(self, t: ArrayLike) -> FloatArray:
         return self.trajectory.jerk_at(t)
 
+    def state_at(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Joint (position, velocity, acceleration, jerk) at times ``t`` in one evaluation."""
+        return self.trajectory.state_at(t)
+
     def tool_pose_at(self, t: ArrayLike) -> FloatArray:
         return self.trajectory.tool_pose_at(t)
+
+
+#: Blend planners of recent paths, so that plans of the same geometry (the shortest duration,
+#: then a plan at it; a re-plan) share their design searches and peaks.
+_BLEND_PLANNERS: OrderedDict[tuple[Any, ...], BlendPlanner] = OrderedDict()
+_BLEND_PLANNERS_KEPT = 16
+_BLEND_PLANNERS_LOCK = threading.Lock()
+
+
+def _blend_planner(path: BlendedPath, kinematics: GantryKinematics) -> BlendPlanner:
+    key = (path.key, kinematics.tool_offset)
+    with _BLEND_PLANNERS_LOCK:
+        planner = _BLEND_PLANNERS.get(key)
+        if planner is not None:
+            _BLEND_PLANNERS.move_to_end(key)
+            return planner
+    planner = BlendPlanner(path, kinematics, DURATION_MARGIN)
+    with _BLEND_PLANNERS_LOCK:
+        _BLEND_PLANNERS[key] = planner
+        while len(_BLEND_PLANNERS) > _BLEND_PLANNERS_KEPT:
+            _BLEND_PLANNERS.popitem(last=False)
+    return planner
 
 
 def _shape(u: FloatArray) -> tuple[float, float, float, float]:
@@ -125,7 +154,7 @@ class PathMoveFamily:
         moving = tuple(s for s in self.segments if not s.is_motionless)
         object.__setattr__(self, "segments", moving or self.segments[:1])
         planners = tuple(
-            BlendPlanner(segment, self.kinematics, DURATION_MARGIN)
+            _blend_planner(segment, self.kinematics)
             if isinstance(segment, BlendedPath)
             else SegmentPlanner(segment, self.kinematics, self.axis_limits)
             for segment in self.segments
@@ -197,10 +226,13 @@ class PathMoveFamily:
         """Each segment's share of ``duration`` (s); their sum never exceeds it (the last
         share is lowered by ulps where the rounded products add up to more)."""
         durations = duration * self._shares
-        for _ in range(8):
+        # Lower the last share by ulps of the total (not of itself: a short last segment's
+        # ulp can be far below the total's rounding step, fuzz: seed 6 case 361 --blended).
+        step = math.ulp(duration)
+        for _ in range(16):
             if float(np.sum(durations)) <= duration:
                 break
-            durations[-1] = np.nextafter(durations[-1], 0.0)
+            durations[-1] = max(durations[-1] - step, 0.0)
         return durations
 
     def decode(self, x: FloatArray) -> PathCandidate:

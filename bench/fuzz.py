@@ -487,16 +487,26 @@ def _point_segment_distance(points: FloatArray, a: FloatArray, b: FloatArray) ->
     return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
 
 
+def _on_circle(points: FloatArray, p0: FloatArray, via: FloatArray, p1: FloatArray) -> FloatArray:
+    """Which points lie on the circle through p0, via, p1 (1e-7 m), the oracle's formulas."""
+    a, b = p0 - p1, via - p1
+    cross = np.cross(a, b)
+    centre = p1 + np.cross(a.dot(a) * b - b.dot(b) * a, cross) / (2.0 * cross.dot(cross))
+    radius = float(np.linalg.norm(p0 - centre))
+    normal = cross / np.linalg.norm(cross)
+    relative = points - centre
+    height = relative @ normal
+    in_plane = np.linalg.norm(relative - height[:, None] * normal, axis=1)
+    return (np.abs(height) < 1e-7) & (np.abs(in_plane - radius) < 1e-7)
+
+
 def check_blended(
     result: PlanResult, request: PlanRequest, config: PlannerConfig
 ) -> dict[str, str]:
     """Deviation and lateral acceleration of a blended path (only its line legs: an arc's
     own deviation is the arc tests' business)."""
     broken: dict[str, str] = {}
-    trajectory = result.trajectory
-    duration = float(trajectory.duration)
-    t = np.append(np.arange(0.0, duration, 1.0 / CHECK_RATE_HZ), duration)
-    joints, joint_v, joint_a = trajectory.at_time(t)
+    t, joints, joint_v, joint_a, _ = _states(result.trajectory)
     d = config.tool_offset
     q, qd, qdd = joints[:, 3], joint_v[:, 3], joint_a[:, 3]
     tool = KINEMATICS.joints_to_pose(joints)[:, :3]
@@ -520,24 +530,24 @@ def check_blended(
     radii = radii or [0.0] * (len(points) - 1)
     kinds = list(request.segment_motions)
     on_line = np.full(len(t), np.inf)
+    # Samples on an arc's circle are the arc's (not a blend's) business: not judged here.
     arc_rows = np.zeros(len(t), dtype=bool)
+    vias = iter(np.asarray(request.via, dtype=float).reshape(-1, 3))
     for k, kind in enumerate(kinds):
         if kind == "line":
             on_line = np.minimum(on_line, _point_segment_distance(tool, points[k], points[k + 1]))
-    # Samples on an arc leg (between its two stops) are not judged here.
-    stops = np.concatenate([[0.0], np.cumsum(np.ones(len(kinds)))])
-    del stops
+        else:
+            arc_rows |= _on_circle(tool, points[k], next(vias), points[k + 1])
     inside = np.zeros(len(t), dtype=bool)
     for k, radius in enumerate(radii[:-1]):
         if radius > 0:
             inside |= np.linalg.norm(tool - points[k + 1], axis=1) <= radius * (1 + 1e-9)
     # The lateral limit is the blends' (an arc's corner speed is the arc planner's).
     limit = config.max_lateral_acceleration
-    if np.any(inside) and not float(lateral[inside].max()) <= limit * (1.0 + 1e-6):
-        broken["lateral"] = f"lateral acceleration {float(lateral[inside].max()):.6g} > {limit:.6g}"
-    if "arc" in kinds:
-        arc_rows = on_line > 1e-9  # an arc's points: not a blend's business
-        arc_rows &= ~inside
+    judged = inside & ~arc_rows
+    if np.any(judged) and not float(lateral[judged].max()) <= limit * (1.0 + 1e-6):
+        worst = float(lateral[judged].max())
+        broken["lateral"] = f"lateral acceleration {worst:.6g} > {limit:.6g}"
     bad = (on_line > 1e-9) & ~inside & ~arc_rows
     if np.any(bad):
         row = int(np.flatnonzero(bad)[0])
@@ -632,13 +642,30 @@ def _goal_of(request: PlanRequest) -> FloatArray:
     return np.asarray(request.goal, dtype=float)
 
 
+_LAST_STATES: list[Any] = [None, None]
+
+
+def _states(trajectory: Any) -> tuple[FloatArray, ...]:
+    """(t, positions, velocities, accelerations, jerks) at 1 kHz plus the exact end; the
+    last trajectory's are kept (check_result and check_blended read the same samples)."""
+    if _LAST_STATES[0] is trajectory:
+        return _LAST_STATES[1]
+    duration = float(trajectory.duration)
+    t = np.append(np.arange(0.0, duration, 1.0 / CHECK_RATE_HZ), duration)
+    if hasattr(trajectory, "state_at"):
+        states = trajectory.state_at(t)
+    else:
+        states = (*trajectory.at_time(t), trajectory.jerk_at(t))
+    _LAST_STATES[:] = [trajectory, (t, *states)]
+    return _LAST_STATES[1]
+
+
 def check_result(result: PlanResult, request: PlanRequest, config: PlannerConfig) -> dict[str, str]:
     """Every check on one planned result; returns {check: detail} of those it breaks."""
     broken: dict[str, str] = {}
     trajectory = result.trajectory
     duration = float(trajectory.duration)
-    t = np.append(np.arange(0.0, duration, 1.0 / CHECK_RATE_HZ), duration)
-    positions, velocities, accelerations = trajectory.at_time(t)
+    t, positions, velocities, accelerations, jerk = _states(trajectory)
     v_max = np.array(config.max_velocity)
     a_max = np.array(config.max_acceleration)
     j_max = np.array(config.max_jerk)
@@ -670,7 +697,6 @@ def check_result(result: PlanResult, request: PlanRequest, config: PlannerConfig
             broken[name] = f"peak |{name}|/limit = {ratio:.12g}"
     jerk_limited = not (joint and profile == "trapezoid")
     if jerk_limited:
-        jerk = trajectory.jerk_at(t)
         ratio = float(np.max(np.abs(jerk) / j_max))
         if not ratio <= 1.0 + LIMIT_RTOL:
             broken["jerk"] = f"peak |jerk|/limit = {ratio:.12g}"
