@@ -1,0 +1,448 @@
+"""``profile: shaped``: a double-S (or a path's lambda(t)) convolved with an input shaper that
+cancels the payload's slosh band. No rclpy here.
+
+Decision vector: per axis (joint moves) or per segment (paths) the base double-S's
+``(u_accel, u_cruise, jerk_share)`` exactly as families.py / path_family.py encode them, then
+for ``shaper: optimized`` one design-frequency ratio r_k per ZV factor (the shaper is
+``zv_product(f r_k)``: a zero at each f r_k). The base profile gets ``T - L`` (L = the
+shaper's length), so the move still ends within the budget; every axis gets the same shaper,
+so all axes still start and end together.
+
+Guarantees kept by construction and by the checks:
+
+- duration: T_base + L <= T (T_base nudged down by ulps where the sum rounds up);
+- limits: every candidate is judged on the exact peaks of the SHAPED profile (joint moves:
+  shapers.ShapedProfile's closed-form peaks; paths: joints sampled densely, limits tightened
+  by cartesian.DURATION_MARGIN as path_family does); positive impulses summing to 1 never
+  raise the base's |v|, |a|, |j|;
+- paths: shaping re-times lambda(t) only, so the tool stays on the line/arc exactly.
+
+Seeds: ``analytic_x`` is the closed-form design: the least-peak-acceleration double-S per
+axis in T - L (families.JointMoveFamily.analytic_x on the shortened budget) with the named
+shaper, or for ``auto`` / ``optimized`` the ZV factors at Chebyshev nodes of the band, as
+many as it takes to hold the band's residual ratio below BAND_TOLERANCE.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .cartesian import DURATION_MARGIN, CartesianSegment, MultiSegmentTrajectory, PathTrajectory
+from .families import JointMoveFamily
+from .kinematics import GantryKinematics
+from .objectives import Evaluator, FitnessFunction, Limits, Weights, trajectory_fitness_function
+from .path_family import PATH_JERK_SHARE_BOUNDS, PathMoveFamily, U_ACCEL_BOUNDS, U_CRUISE_BOUNDS
+from .payload import PayloadMode
+from .profiles import AxisLimits, DoubleS, InfeasibleError
+from .shapers import Shaper, ShapedProfile, named_shaper, zv_product
+from .trajectory import JointSpaceTrajectory
+
+FloatArray = NDArray[np.float64]
+
+BAND_TOLERANCE = 2e-4
+"""Worst residual ratio over the band the closed-form ``auto`` design holds (shaped /
+unshaped): the ZV factors are added until the band is below it."""
+MAX_FACTORS = 10
+RATIO_MARGIN = 0.1  # design ratios may go this far beyond the band's edges
+MIN_BASE_DURATION = 1e-3
+
+
+def chebyshev_ratios(band: float, factors: int) -> tuple[float, ...]:
+    """Design-frequency ratios f_k / f at the Chebyshev nodes of [1 - b, 1 + b]."""
+    if band == 0.0 or factors == 1:
+        return (1.0,) * factors
+    k = np.arange(factors)
+    nodes = np.cos((2 * k + 1) * math.pi / (2 * factors))
+    return tuple(float(1.0 + band * node) for node in sorted(nodes))
+
+
+def band_design(mode: PayloadMode, tolerance: float = BAND_TOLERANCE) -> tuple[float, ...]:
+    """The closed-form band shaper: the fewest ZV factors at Chebyshev nodes of the band whose
+    worst residual ratio over the band (grid of 1 % of the band) is below ``tolerance``."""
+    low, high = mode.band_edges_hz
+    grid = np.linspace(low, high, 101)
+    ratios: tuple[float, ...] = (1.0,)
+    for factors in range(1, MAX_FACTORS + 1):
+        ratios = chebyshev_ratios(mode.band, factors)
+        shaper = zv_product([mode.frequency_hz * r for r in ratios], mode.damping_ratio)
+        if float(np.max(shaper.ratio(grid, mode.damping_ratio))) <= tolerance:
+            break
+    return ratios
+
+
+def _base_duration(duration: float, length: float) -> float:
+    """T - L, nudged down until T_base + L <= T in floating point."""
+    base = duration - length
+    for _ in range(8):
+        if base + length <= duration:
+            break
+        base = float(np.nextafter(base, 0.0))
+    return max(base, MIN_BASE_DURATION)
+
+
+@dataclass(frozen=True)
+class ShaperDesign:
+    """How a family's shaper is made: a fixed named one, or ZV factors (auto / optimized)."""
+
+    kind: str
+    mode: PayloadMode
+    factors: int = field(init=False)
+
+    def __post_init__(self) -> None:
+        factors = len(band_design(self.mode)) if self.kind in ("auto", "optimized") else 0
+        object.__setattr__(self, "factors", factors)
+
+    @property
+    def variables(self) -> int:
+        """Decision variables of the shaper (only ``optimized`` has any)."""
+        return self.factors if self.kind == "optimized" else 0
+
+    @property
+    def bounds(self) -> list[tuple[float, float]]:
+        b = self.mode.band
+        low = max(0.3, 1.0 - b - RATIO_MARGIN)
+        return [(low, 1.0 + b + RATIO_MARGIN)] * self.variables
+
+    def seed(self) -> FloatArray:
+        return np.array(band_design(self.mode)[: self.variables], dtype=float)
+
+    def shaper(self, x: FloatArray) -> Shaper:
+        f, zeta = self.mode.frequency_hz, self.mode.damping_ratio
+        if self.kind == "optimized":
+            return zv_product([f * float(r) for r in x], zeta)
+        if self.kind == "auto":
+            return zv_product([f * r for r in band_design(self.mode)], zeta)
+        return named_shaper(self.kind, f, zeta)
+
+    @cached_property
+    def seed_length(self) -> float:
+        return self.shaper(self.seed()).length
+
+
+@dataclass(frozen=True)
+class ShapedJointFamily:
+    """Joint moves: per-axis double-S in T - L, all convolved with one shaper."""
+
+    joint_names: tuple[str, ...]
+    start: FloatArray
+    goal: FloatArray
+    axis_limits: tuple[AxisLimits, ...]
+    max_duration: float
+    design: ShaperDesign
+    variable_duration: bool = False
+    shortest: float = field(init=False)
+
+    def __post_init__(self) -> None:
+        base = self._base_family(self.max_duration - self.design.seed_length, check=False)
+        shortest = base.shortest + self.design.seed_length
+        object.__setattr__(self, "shortest", shortest)
+        if shortest > self.max_duration * (1.0 + 1e-9):
+            raise InfeasibleError(
+                f"max_duration {self.max_duration:.6g} s is too short for the limits and the "
+                f"{self.design.seed_length:.3g} s the {self.design.kind} shaper adds: the shortest "
+                f"feasible duration of this shaped move is {shortest:.6g} s",
+                shortest,
+            )
+
+    def _base_family(self, budget: float, check: bool = True) -> JointMoveFamily:
+        budget = max(budget, MIN_BASE_DURATION)
+        if not check:
+            # Only its shortest duration is wanted: give it a budget that never refuses.
+            budget = max(budget, 1e6)
+        return JointMoveFamily(
+            joint_names=self.joint_names,
+            start=self.start,
+            goal=self.goal,
+            axis_limits=self.axis_limits,
+            profile="scurve",
+            max_duration=budget,
+        )
+
+    @property
+    def per_axis(self) -> int:
+        return 3
+
+    @property
+    def dimension(self) -> int:
+        joints = len(self.joint_names)
+        return 3 * joints + self.design.variables + int(self.variable_duration)
+
+    @property
+    def bounds(self) -> FloatArray:
+        from .families import JERK_SHARE_BOUNDS
+        from .families import U_ACCEL_BOUNDS as JOINT_ACCEL
+        from .families import U_CRUISE_BOUNDS as JOINT_CRUISE
+
+        rows = [JOINT_ACCEL, JOINT_CRUISE, JERK_SHARE_BOUNDS] * len(self.joint_names)
+        rows += self.design.bounds
+        if self.variable_duration:
+            rows.append((0.0, 1.0))
+        return np.array(rows, dtype=float)
+
+    @property
+    def limits(self) -> Limits:
+        return Limits(
+            max_velocity=np.array([lim.v_max for lim in self.axis_limits]),
+            max_acceleration=np.array([lim.a_max for lim in self.axis_limits]),
+            max_jerk=np.array([lim.j_max for lim in self.axis_limits]),
+            max_duration=self.max_duration,
+        )
+
+    def duration_of(self, x: FloatArray) -> float:
+        if not self.variable_duration:
+            return self.max_duration
+        u = float(np.clip(x[-1], 0.0, 1.0))
+        return min(self.shortest + u * (self.max_duration - self.shortest), self.max_duration)
+
+    def _split(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        joints = 3 * len(self.joint_names)
+        return x[:joints], x[joints : joints + self.design.variables]
+
+    def decode(self, x: FloatArray) -> JointSpaceTrajectory:
+        x = np.clip(np.asarray(x, dtype=float), self.bounds[:, 0], self.bounds[:, 1])
+        axis_x, shaper_x = self._split(x)
+        shaper = self.design.shaper(shaper_x)
+        base_duration = _base_duration(self.duration_of(x), shaper.length)
+        profiles = []
+        for axis, (q0, q1) in enumerate(zip(self.start, self.goal, strict=True)):
+            u = axis_x[3 * axis : 3 * axis + 3]
+            accel_fraction = float(u[0])
+            decel_fraction = (1.0 - accel_fraction) * (1.0 - float(u[1]))
+            base = DoubleS.fixed_time(
+                float(q0), float(q1), base_duration, accel_fraction, decel_fraction, u[2], u[2]
+            )
+            profiles.append(ShapedProfile(base, shaper))
+        return JointSpaceTrajectory(self.joint_names, tuple(profiles))
+
+    def fitness_function(
+        self, objective: str, weights: Weights = Weights(), evaluator: Evaluator | None = None
+    ) -> FitnessFunction:
+        return trajectory_fitness_function(self.decode, self.limits, objective, weights, evaluator)
+
+    def separable(self, objective: str) -> bool:
+        return False
+
+    def _with_shaper(self, axis_x: FloatArray, shaper_x: FloatArray, u_t: float) -> FloatArray:
+        x = np.concatenate([axis_x, shaper_x])
+        return np.append(x, u_t) if self.variable_duration else x
+
+    def default_x(self) -> FloatArray:
+        """The one-third-rule base (or its always-feasible fallback) in T - L, seed shaper."""
+        shaper_x = self.design.seed()
+        budget = _base_duration(self.max_duration, self.design.shaper(shaper_x).length)
+        axis_x = self._base_family(budget).default_x()
+        return self._with_shaper(axis_x, shaper_x, 1.0)
+
+    def analytic_x(self, objective: str) -> FloatArray | None:
+        """The closed-form design: least peak |a| per axis in T - L with the seed shaper
+        (for 'duration': the fastest base)."""
+        shaper_x = self.design.seed()
+        budget = _base_duration(self.max_duration, self.design.shaper(shaper_x).length)
+        base = self._base_family(budget)
+        kind = "duration" if objective == "duration" else "peak_accel_normalized"
+        axis_x = base.analytic_x(kind)
+        if axis_x is None:
+            return None
+        return self._with_shaper(axis_x, shaper_x, 0.0 if objective == "duration" else 1.0)
+
+    def seed_x(self, objective: str) -> FloatArray | None:
+        return self.analytic_x(objective)
+
+
+# -- paths --------------------------------------------------------------------------------------
+
+PATH_PEAK_SAMPLES = 2000  # per segment: the shaped lambda has no scaled-shape table
+
+
+@dataclass(frozen=True)
+class ShapedPathCandidate:
+    """A shaped Cartesian move with its sampled joint peaks; a Trajectory (joint space)."""
+
+    trajectory: PathTrajectory | MultiSegmentTrajectory
+    peak_velocity: FloatArray
+    peak_acceleration: FloatArray
+    peak_jerk: FloatArray
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return self.trajectory.joint_names
+
+    @property
+    def duration(self) -> float:
+        return self.trajectory.duration
+
+    def at_time(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        return self.trajectory.at_time(t)
+
+    def jerk_at(self, t: ArrayLike) -> FloatArray:
+        return self.trajectory.jerk_at(t)
+
+    def tool_pose_at(self, t: ArrayLike) -> FloatArray:
+        return self.trajectory.tool_pose_at(t)
+
+
+def _sampled_peaks(piece: PathTrajectory, profile: ShapedProfile) -> FloatArray:
+    """(3, 4) peak |v|, |a|, |j| of one shaped segment: uniform grid plus both sides of every
+    breakpoint of the shaped lambda (the joint jerk jumps there)."""
+    duration = piece.duration
+    points = np.asarray(profile.breakpoints)
+    points = points[(points > 0.0) & (points < duration)]
+    eps = 1e-9 * max(duration, 1.0)
+    times = np.concatenate(
+        [np.linspace(0.0, duration, PATH_PEAK_SAMPLES), points - eps, points + eps]
+    )
+    times = np.clip(times, 0.0, duration)
+    _, velocity, acceleration, jerk = piece.state_at(np.sort(times))
+    return np.array(
+        [
+            np.max(np.abs(velocity), axis=0),
+            np.max(np.abs(acceleration), axis=0),
+            np.max(np.abs(jerk), axis=0),
+        ]
+    )
+
+
+@dataclass(frozen=True)
+class ShapedPathFamily:
+    """Cartesian moves: each segment's lambda(t) a double-S in its share of T - L, shaped."""
+
+    joint_names: tuple[str, ...]
+    segments: tuple[CartesianSegment, ...]
+    kinematics: GantryKinematics
+    axis_limits: tuple[AxisLimits, ...]
+    max_duration: float
+    design: ShaperDesign
+    variable_duration: bool = False
+    path: PathMoveFamily = field(init=False)
+    shortest: float = field(init=False)
+
+    def __post_init__(self) -> None:
+        path = PathMoveFamily(
+            joint_names=self.joint_names,
+            segments=self.segments,
+            kinematics=self.kinematics,
+            axis_limits=self.axis_limits,
+            max_duration=1e6,
+        )
+        object.__setattr__(self, "path", path)
+        count = len(path.segments)
+        shortest = path.shortest + count * self.design.seed_length
+        object.__setattr__(self, "shortest", shortest)
+        if shortest > self.max_duration * (1.0 + 1e-9):
+            raise InfeasibleError(
+                f"max_duration {self.max_duration:.6g} s is too short for the limits and the "
+                f"shaper ({self.design.seed_length:.3g} s per segment): the shortest feasible "
+                f"duration of this shaped path is {shortest:.6g} s",
+                shortest,
+            )
+
+    @property
+    def dimension(self) -> int:
+        return 3 * len(self.path.segments) + self.design.variables + int(self.variable_duration)
+
+    @property
+    def bounds(self) -> FloatArray:
+        rows = [U_ACCEL_BOUNDS, U_CRUISE_BOUNDS, PATH_JERK_SHARE_BOUNDS] * len(self.path.segments)
+        rows += self.design.bounds
+        if self.variable_duration:
+            rows.append((0.0, 1.0))
+        return np.array(rows, dtype=float)
+
+    @property
+    def limits(self) -> Limits:
+        margin = DURATION_MARGIN
+        return Limits(
+            max_velocity=np.array([lim.v_max for lim in self.axis_limits]) / margin,
+            max_acceleration=np.array([lim.a_max for lim in self.axis_limits]) / margin**2,
+            max_jerk=np.array([lim.j_max for lim in self.axis_limits]) / margin**3,
+            max_duration=self.max_duration,
+        )
+
+    def duration_of(self, x: FloatArray) -> float:
+        if not self.variable_duration:
+            return self.max_duration
+        u = float(np.clip(x[-1], 0.0, 1.0))
+        return min(self.shortest + u * (self.max_duration - self.shortest), self.max_duration)
+
+    def decode(self, x: FloatArray) -> ShapedPathCandidate:
+        x = np.clip(np.asarray(x, dtype=float), self.bounds[:, 0], self.bounds[:, 1])
+        count = len(self.path.segments)
+        shaper = self.design.shaper(x[3 * count : 3 * count + self.design.variables])
+        durations = self.path.segment_durations(self.duration_of(x))
+        pieces = []
+        peaks = np.zeros((3, len(self.joint_names)))
+        for index, (segment, duration) in enumerate(
+            zip(self.path.segments, durations, strict=True)
+        ):
+            u = x[3 * index : 3 * index + 3]
+            accel_fraction = float(u[0])
+            decel_fraction = (1.0 - accel_fraction) * (1.0 - float(u[1]))
+            base = DoubleS.fixed_time(
+                0.0,
+                1.0,
+                _base_duration(float(duration), shaper.length),
+                accel_fraction,
+                decel_fraction,
+                float(u[2]),
+                float(u[2]),
+            )
+            profile = ShapedProfile(base, shaper)
+            piece = PathTrajectory(segment, self.kinematics, profile, self.joint_names)
+            pieces.append(piece)
+            if not segment.is_motionless:
+                peaks = np.maximum(peaks, _sampled_peaks(piece, profile))
+        trajectory = pieces[0] if len(pieces) == 1 else MultiSegmentTrajectory(pieces)
+        return ShapedPathCandidate(trajectory, peaks[0], peaks[1], peaks[2])
+
+    def fitness_function(
+        self, objective: str, weights: Weights = Weights(), evaluator: Evaluator | None = None
+    ) -> FitnessFunction:
+        return trajectory_fitness_function(self.decode, self.limits, objective, weights, evaluator)
+
+    def separable(self, objective: str) -> bool:
+        return False
+
+    def _assemble(self, shapes: Sequence[FloatArray], u_t: float) -> FloatArray:
+        x = np.concatenate([*shapes, self.design.seed()])
+        return np.append(x, u_t) if self.variable_duration else x
+
+    def default_x(self) -> FloatArray:
+        """The one-third-rule lambda on every segment (its fastest shape where that breaks a
+        limit), seed shaper."""
+        hand = np.array([1.0 / 3.0, 0.5, 0.5])
+        x = self._assemble([hand] * len(self.path.segments), 1.0)
+        if self.fitness_function("peak_accel_normalized")(x[None])[0] < 1e9:
+            return x
+        shapes = [
+            np.array(_encode_shape(p.fastest().shape)) for p in self.path.planners
+        ]
+        return self._assemble(shapes, 1.0)
+
+    def analytic_x(self, objective: str) -> FloatArray | None:
+        return None
+
+    def seed_x(self, objective: str) -> FloatArray | None:
+        """The smoothest lambda shapes of each segment in its share of T - L (the path
+        family's pattern search), seed shaper."""
+        durations = self.path.segment_durations(self.max_duration)
+        length = self.design.seed_length
+        try:
+            shapes = [
+                np.array(_encode_shape(planner.smoothest(_base_duration(float(d), length)).shape))
+                for planner, d in zip(self.path.planners, durations, strict=True)
+            ]
+        except InfeasibleError:
+            return None
+        x = self._assemble(shapes, 1.0)
+        return np.clip(x, self.bounds[:, 0], self.bounds[:, 1])
+
+
+def _encode_shape(shape: Sequence[float]) -> tuple[float, float, float]:
+    accel_fraction, decel_fraction, jerk_share = shape[0], shape[1], shape[2]
+    return (accel_fraction, 1.0 - decel_fraction / (1.0 - accel_fraction), jerk_share)
