@@ -18,7 +18,8 @@ from typing import Any
 JOINT_COUNT = 4
 
 MOTIONS = ("joint", "line", "arc", "path")
-PROFILES = ("scurve", "trapezoid", "cycloidal")
+PROFILES = ("scurve", "trapezoid", "cycloidal", "shaped")
+SHAPERS = ("zv", "zvd", "zvdd", "ei", "ei2", "ei3", "auto", "optimized")
 OPTIMIZERS = ("rtppso", "rtppso_literal", "pso", "ga", "analytic", "none")
 FITNESSES = ("model", "sim")
 TRIAL_RESETS = ("reset", "return_move")
@@ -169,7 +170,22 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         high=3600.0,
     ),
     ParameterSpec("motion", "joint", "Default motion.", choices=MOTIONS),
-    ParameterSpec("profile", "scurve", "Default velocity profile.", choices=PROFILES),
+    ParameterSpec(
+        "profile",
+        "scurve",
+        "Default velocity profile ('shaped': a double-S convolved with an input shaper that "
+        "cancels the payload's slosh band, see 'shaper').",
+        choices=PROFILES,
+    ),
+    ParameterSpec(
+        "shaper",
+        "optimized",
+        "Input shaper of profile 'shaped', designed for the payload mode: zv, zvd, zvdd "
+        "(ZV^1..3), ei, ei2, ei3 (Klipper's extra-insensitive forms), auto (ZV factors at "
+        "Chebyshev nodes of the band: the closed form), optimized (the optimiser tunes the "
+        "base profile and the factors' design frequencies together, seeded by auto).",
+        choices=SHAPERS,
+    ),
     ParameterSpec(
         "optimizer", "rtppso", "Default optimiser of the profile parameters.", choices=OPTIMIZERS
     ),
@@ -356,6 +372,21 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         high=16,
     ),
     ParameterSpec(
+        "weight_vibration",
+        0.0,
+        "Weight of the payload's residual in 'weighted': w_v log10(1 + residual / "
+        "payload_residual_tolerance), the worst residual over the band (fitness model).",
+        low=0.0,
+        high=1e6,
+    ),
+    ParameterSpec(
+        "payload_residual_tolerance",
+        1e-8,
+        "m: the residual below which 'weighted' stops trading acceleration for stillness.",
+        low=1e-12,
+        high=1.0,
+    ),
+    ParameterSpec(
         "weight_acceleration",
         1.0,
         "Weight of normalised peak |a| in 'weighted'.",
@@ -473,6 +504,9 @@ class PlannerConfig:
     identify_duration: float = 5.0
     identify_source: str = "auto"
     identify_min_snr: float = 3.0
+    shaper: str = "optimized"
+    weight_vibration: float = 0.0
+    payload_residual_tolerance: float = 1e-8
 
     def values(self) -> dict[str, Any]:
         """The parameter values as a plain mapping (the inverse of :func:`build_config`)."""
@@ -507,8 +541,6 @@ def build_config(values: Mapping[str, Any] | None = None) -> PlannerConfig:
             f"rtppso_w_min = {checked['rtppso_w_min']} must not exceed "
             f"rtppso_w_max = {checked['rtppso_w_max']}"
         )
-    if checked["objective"] == "residual_vibration" and checked["fitness"] != "sim":
-        raise ConfigError("objective 'residual_vibration' needs fitness 'sim' (a payload)")
     if len(set(checked["sim_namespaces"])) != len(checked["sim_namespaces"]):
         raise ConfigError("parameter 'sim_namespaces' lists a namespace twice")
     return PlannerConfig(**checked)

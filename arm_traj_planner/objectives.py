@@ -25,8 +25,10 @@ Objectives (selected by name in YAML or per request):
   impact over the joints in deg/s^3 (2.23e6 before, 4.58e5 after RTPPSO), so its figures are
   not comparable with this objective's values.
 - ``duration``: the move's duration in s (Table 2).
-- ``residual_vibration``: peak payload displacement after the move (m); ``fitness: sim`` only.
-- ``weighted``: w_a * normalised peak |a| + w_j * normalised peak |j| + w_t * T / max_duration.
+- ``residual_vibration``: payload displacement after the move (m): measured (``fitness: sim``)
+  or the payload mode's worst residual over its band (``fitness: model``, payload.py).
+- ``weighted``: w_a * normalised peak |a| + w_j * normalised peak |j| + w_t * T / max_duration
+  + w_v * log10(1 + residual / tolerance) (see :func:`vibration_term`).
 
 Every objective carries a tie-break of relative size ``TIE_BREAK``, in its own scale, so the
 reported fitness stays within 0.1 % of the quantity it names whatever its unit:
@@ -98,6 +100,16 @@ class Weights:
     acceleration: float = 1.0
     jerk: float = 0.1
     duration: float = 0.0
+    vibration: float = 0.0
+    vibration_tolerance: float = 1e-8  # m: the residual below which stillness is not traded
+
+
+def vibration_term(residual: float, tolerance: float) -> float:
+    """The residual's term in 'weighted': log10(1 + residual / tolerance). One decade of
+    residual above the tolerance costs as much as the weight; below the tolerance it costs
+    next to nothing, so the optimiser stops trading acceleration for a stiller payload there
+    (a linear term would drive the residual to nanometres at any acceleration)."""
+    return math.log10(1.0 + residual / tolerance)
 
 
 def ratio_to_limit(peaks: NDArray[np.float64], limits: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -174,11 +186,18 @@ def objective_value(
             _scaled_tie_break(measurement.residual_vibration, float(np.max(acceleration_ratio)))
         )
     if name == "weighted":
-        return (
+        value = (
             weights.acceleration * float(np.max(acceleration_ratio))
             + weights.jerk * float(np.max(jerk_ratio))
             + weights.duration * measurement.duration / limits.max_duration
         )
+        if weights.vibration > 0.0:
+            if measurement.residual_vibration is None:
+                raise ValueError("'weighted' with weight_vibration > 0 needs a payload model")
+            value += weights.vibration * vibration_term(
+                measurement.residual_vibration, weights.vibration_tolerance
+            )
+        return value
     raise ValueError(f"unknown objective '{name}'; expected one of {', '.join(OBJECTIVE_NAMES)}")
 
 
@@ -302,6 +321,24 @@ def is_unmeasured(measurement: Measurement) -> bool:
 
 FitnessFunction = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 """The optimisers' objective: (n, d) candidates in, (n,) fitness out (lower is better)."""
+
+
+def model_evaluator(residual_of: Callable[[Any], float]) -> Evaluator:
+    """``fitness: model`` with a payload model: the planned peaks plus ``residual_of(t)``
+    (payload.PayloadModel.residual: the worst residual over the band, m)."""
+
+    def evaluate(trajectories: Sequence[Any]) -> list[Measurement]:
+        return [
+            Measurement(
+                peak_acceleration=np.asarray(t.peak_acceleration, dtype=float),
+                peak_jerk=np.asarray(t.peak_jerk, dtype=float),
+                duration=float(t.duration),
+                residual_vibration=float(residual_of(t)),
+            )
+            for t in trajectories
+        ]
+
+    return evaluate
 
 
 def model_measurement(trajectory: Any) -> Measurement:

@@ -291,7 +291,7 @@ class PayloadModel:
             return np.zeros(frequencies.size)
         weights = uniform_sample_weights(duration, rate, frequencies, self.mode.damping_ratio)
         states = trajectory.at_time(weights.times)  # type: ignore[attr-defined]
-        tool = tool_horizontal_state(*states, self.tool_offset)
+        tool = tool_horizontal_state(states[0], states[1], states[2], self.tool_offset)
         return residual_amplitudes(end_phasors(weights, *tool), weights.damped_omega)
 
     def residual(self, trajectory: object, rate_hz: float | None = None) -> float:
@@ -329,7 +329,9 @@ class PayloadModel:
         duration = float(trajectory.duration)  # type: ignore[attr-defined]
         times = sample_times(duration, rate_hz)
         states = trajectory.at_time(times)  # type: ignore[attr-defined]
-        position, velocity, acceleration = tool_horizontal_state(*states, self.tool_offset)
+        position, velocity, acceleration = tool_horizontal_state(
+            states[0], states[1], states[2], self.tool_offset
+        )
         poles, damped = _poles(np.array([frequency]), self.mode.damping_ratio)
         steps = np.diff(times)
         integrals = _interval_integrals(steps, poles)[:, :, 0]  # (6, K)

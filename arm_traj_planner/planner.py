@@ -37,6 +37,7 @@ from .objectives import (
     Weights,
     combine_axis_terms,
     is_unmeasured,
+    model_evaluator,
     penalized,
     trajectory_excess,
     unmeasured,
@@ -44,8 +45,9 @@ from .objectives import (
 from .optimizers import IterationInfo, minimize, minimize_separable
 from .path_family import PathMoveFamily
 from .paths import ArcPath, LinePath, PathError
-from .payload import PayloadMode
+from .payload import PayloadMode, PayloadModel
 from .profiles import InfeasibleError, ProfileError
+from .shaped_family import ShapedJointFamily, ShapedPathFamily, ShaperDesign
 from .trajectory import Samples, Trajectory, sample
 
 MAX_REQUEST_DURATION = 3600.0  # s: longer than any sensible single move; refuse beyond it
@@ -212,6 +214,7 @@ class _Resolved:
     payload: PayloadMode = field(default_factory=PayloadMode)
     blend_radii: tuple[float, ...] = ()
     """motion 'path': one radius per waypoint (m), resolved (last 0); empty otherwise."""
+    shaper: str = "optimized"
 
 
 def _vector(name: str, values: Sequence[float], length: int) -> NDArray[np.float64]:
@@ -291,8 +294,7 @@ def resolve_request(request: PlanRequest, config: cfg.PlannerConfig) -> _Resolve
     optimizer = _choice("optimizer", request.optimizer, config.optimizer, cfg.OPTIMIZERS)
     fitness = _choice("fitness", request.fitness, config.fitness, cfg.FITNESSES)
     objective = _choice("objective", request.objective, config.objective, cfg.OBJECTIVES)
-    if objective == "residual_vibration" and fitness != "sim":
-        raise InvalidRequest("objective 'residual_vibration' needs fitness 'sim' (a payload)")
+    shaper = _choice("shaper", request.shaper, config.shaper, cfg.SHAPERS)
     if profile == "trapezoid" and objective == "peak_jerk":
         raise InvalidRequest("objective 'peak_jerk' needs a jerk-limited profile, not 'trapezoid'")
     if not isinstance(request.seed, int) or not 0 <= request.seed < 2**32:
@@ -335,9 +337,16 @@ def resolve_request(request: PlanRequest, config: cfg.PlannerConfig) -> _Resolve
         elif len(request.via) != 0:
             raise InvalidRequest(f"via is only for motion 'arc', not '{motion}'")
         segments = (SegmentSpec(motion, goal, via),) if motion in ("line", "arc") else ()
-    if segments and profile != "scurve":
+    if segments and profile not in ("scurve", "shaped"):
         raise InvalidRequest(
-            f"Cartesian motions are timed by the jerk-limited 'scurve' profile, not '{profile}'"
+            "Cartesian motions are timed by the jerk-limited 'scurve' or 'shaped' profile, "
+            f"not '{profile}'"
+        )
+    blend_radii = _blend_radii(request, motion, len(segments))
+    if profile == "shaped" and any(radius > 0.0 for radius in blend_radii):
+        raise InvalidRequest(
+            "profile 'shaped' stops at every waypoint (each segment's lambda(t) is shaped); "
+            "blend_radii must be 0 with it, or use profile 'scurve' for blended corners"
         )
     return _Resolved(
         motion,
@@ -353,7 +362,8 @@ def resolve_request(request: PlanRequest, config: cfg.PlannerConfig) -> _Resolve
         segments,
         request.start_is_joints,
         resolve_payload(request, config),
-        blend_radii=_blend_radii(request, motion, len(segments)),
+        blend_radii=blend_radii,
+        shaper=shaper,
     )
 
 
@@ -506,7 +516,17 @@ class LimitBreach(PlanningError):
     code = ResultCode.INTERNAL_ERROR
 
 
-def _refuse_limit_breaking(trajectory: Any, family: JointMoveFamily | PathMoveFamily) -> None:
+Family = JointMoveFamily | PathMoveFamily | ShapedJointFamily | ShapedPathFamily
+
+
+def needs_payload_model(objective: str, config: cfg.PlannerConfig) -> bool:
+    """Whether ``objective`` (with fitness model) needs the payload mode's residual."""
+    return objective == "residual_vibration" or (
+        objective == "weighted" and config.weight_vibration > 0.0
+    )
+
+
+def _refuse_limit_breaking(trajectory: Any, family: Family) -> None:
     """The last line of defence: whatever path led here (baseline, closed form, optimiser,
     fallback), a trajectory whose planned peaks or duration break a limit is not returned."""
     limits = family.limits
@@ -549,11 +569,23 @@ def plan(
         resolved.objective == "weighted" and config.weight_duration > 0.0
     )
     axis_limits = axis_limits_from(config.max_velocity, config.max_acceleration, config.max_jerk)
-    family: JointMoveFamily | PathMoveFamily
+    family: Family
+    design = ShaperDesign(resolved.shaper, resolved.payload)
     try:
         if resolved.motion == "joint":
             check_positions("start", resolved.start, config)
             check_positions("goal", resolved.goal, config)
+        if resolved.motion == "joint" and resolved.profile == "shaped":
+            family = ShapedJointFamily(
+                joint_names=tuple(config.joint_names),
+                start=resolved.start,
+                goal=resolved.goal,
+                axis_limits=axis_limits,
+                max_duration=resolved.max_duration,
+                design=design,
+                variable_duration=variable_duration,
+            )
+        elif resolved.motion == "joint":
             family = JointMoveFamily(
                 joint_names=tuple(config.joint_names),
                 start=resolved.start,
@@ -561,6 +593,22 @@ def plan(
                 axis_limits=axis_limits,
                 profile=resolved.profile,
                 max_duration=resolved.max_duration,
+                variable_duration=variable_duration,
+            )
+        elif resolved.profile == "shaped":
+            # No blends with 'shaped' (resolve_request), so every segment is a plain one.
+            plain = tuple(
+                segment
+                for segment in _cartesian_segments(resolved, config)
+                if isinstance(segment, CartesianSegment)
+            )
+            family = ShapedPathFamily(
+                joint_names=tuple(config.joint_names),
+                segments=plain,
+                kinematics=GantryKinematics(config.tool_offset),
+                axis_limits=axis_limits,
+                max_duration=resolved.max_duration,
+                design=design,
                 variable_duration=variable_duration,
             )
         else:
@@ -576,10 +624,20 @@ def plan(
     except InfeasibleError as error:
         raise Infeasible(str(error), error.shortest_duration) from None
 
-    weights = Weights(config.weight_acceleration, config.weight_jerk, config.weight_duration)
-    fitness_of = family.fitness_function(
-        resolved.objective, weights, evaluator if resolved.fitness == "sim" else None
+    weights = Weights(
+        config.weight_acceleration,
+        config.weight_jerk,
+        config.weight_duration,
+        config.weight_vibration,
+        config.payload_residual_tolerance,
     )
+    if resolved.fitness == "model":
+        evaluator = (
+            model_evaluator(PayloadModel(resolved.payload, config.tool_offset).residual)
+            if needs_payload_model(resolved.objective, config)
+            else None
+        )
+    fitness_of = family.fitness_function(resolved.objective, weights, evaluator)
 
     baseline_x = family.default_x()
     baseline_fitness = float(fitness_of(baseline_x)[0])
@@ -592,6 +650,11 @@ def plan(
     elif resolved.optimizer == "analytic":
         analytic = family.analytic_x(resolved.objective)
         if analytic is None:
+            if resolved.profile == "shaped":
+                raise InvalidRequest(
+                    f"optimizer 'analytic' has no closed form for objective "
+                    f"'{resolved.objective}' with profile 'shaped' on this move"
+                )
             if resolved.motion != "joint":
                 raise InvalidRequest(
                     "optimizer 'analytic' has no closed form for Cartesian paths (their joint "
@@ -720,7 +783,7 @@ def _progress_reporter(
 def _optimize(
     resolved: _Resolved,
     config: cfg.PlannerConfig,
-    family: JointMoveFamily | PathMoveFamily,
+    family: Family,
     fitness_of: Callable[[NDArray[np.float64]], NDArray[np.float64]],
     baseline_x: NDArray[np.float64],
     baseline_fitness: float,
@@ -732,9 +795,9 @@ def _optimize(
     if config.optimizer_seed_closed_form:
         # Paths have no closed form; their deterministic pattern-search optimum seeds instead.
         start_point = (
-            family.seed_x(resolved.objective)
-            if isinstance(family, PathMoveFamily)
-            else family.analytic_x(resolved.objective)
+            family.analytic_x(resolved.objective)
+            if isinstance(family, JointMoveFamily)
+            else family.seed_x(resolved.objective)
         )
         if start_point is not None:
             seeds.append(start_point)

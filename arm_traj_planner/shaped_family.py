@@ -33,15 +33,20 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .cartesian import DURATION_MARGIN, CartesianSegment, MultiSegmentTrajectory, PathTrajectory
-from .families import JointMoveFamily
+from .cartesian import (
+    DURATION_MARGIN,
+    CartesianSegment,
+    MultiSegmentTrajectory,
+    PathTrajectory,
+    SegmentPlanner,
+)
+from .families import DEFAULT_WEIGHTS, JointMoveFamily
 from .kinematics import GantryKinematics
 from .objectives import Evaluator, FitnessFunction, Limits, Weights, trajectory_fitness_function
-from .path_family import PATH_JERK_SHARE_BOUNDS, PathMoveFamily, U_ACCEL_BOUNDS, U_CRUISE_BOUNDS
+from .path_family import PATH_JERK_SHARE_BOUNDS, U_ACCEL_BOUNDS, U_CRUISE_BOUNDS, PathMoveFamily
 from .payload import PayloadMode
 from .profiles import AxisLimits, DoubleS, InfeasibleError
-from .shapers import Shaper, ShapedProfile, named_shaper, zv_product
-from .trajectory import JointSpaceTrajectory
+from .shapers import ShapedProfile, Shaper, named_shaper, zv_product
 
 FloatArray = NDArray[np.float64]
 
@@ -125,9 +130,67 @@ class ShaperDesign:
         return self.shaper(self.seed()).length
 
 
+class SharedShapeTrajectory:
+    """Every joint moves by one normalised profile ``unit`` (0 -> 1): q_i(t) = q0_i + D_i
+    unit(t). A Trajectory; the unit is evaluated once per call for all joints, and each
+    joint's peaks are |D_i| times the unit's (exact: ShapedProfile's closed-form peaks)."""
+
+    def __init__(
+        self,
+        joint_names: Sequence[str],
+        start: ArrayLike,
+        goal: ArrayLike,
+        unit: ShapedProfile,
+    ) -> None:
+        self.joint_names: tuple[str, ...] = tuple(joint_names)
+        self.start = np.asarray(start, dtype=float).copy()
+        self.goal = np.asarray(goal, dtype=float).copy()
+        self.distance = self.goal - self.start
+        self.unit = unit
+        self.duration: float = float(unit.duration)
+
+    @property
+    def shaper(self) -> Shaper:
+        return self.unit.shaper
+
+    @property
+    def peak_velocity(self) -> FloatArray:
+        return np.abs(self.distance) * self.unit.peak_velocity
+
+    @property
+    def peak_acceleration(self) -> FloatArray:
+        return np.abs(self.distance) * self.unit.peak_acceleration
+
+    @property
+    def peak_jerk(self) -> FloatArray:
+        moving = self.distance != 0.0
+        return np.where(moving, np.abs(self.distance) * self.unit.peak_jerk, 0.0)
+
+    def at_time(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        lam, lam_dot, lam_ddot = self.unit.at_time(t)
+        lam = np.asarray(lam)[..., None]
+        at_end = np.asarray(t) >= self.duration
+        position = np.where(at_end[..., None], self.goal, self.start + self.distance * lam)
+        return (
+            position,
+            self.distance * np.asarray(lam_dot)[..., None],
+            self.distance * np.asarray(lam_ddot)[..., None],
+        )
+
+    def jerk_at(self, t: ArrayLike) -> FloatArray:
+        return self.distance * np.asarray(self.unit.jerk_at(t))[..., None]
+
+
 @dataclass(frozen=True)
 class ShapedJointFamily:
-    """Joint moves: per-axis double-S in T - L, all convolved with one shaper."""
+    """Joint moves: one normalised double-S shape for every axis in T - L, convolved with one
+    shaper.
+
+    Every axis shares the base shape ``(u_accel, u_cruise, jerk_share)``: the move is a
+    straight line in joint space, each axis's peaks are its distance times the same shape
+    factors, so every axis sits at the same multiple of its 4D/T^2, and the search has 3 + n
+    variables instead of 3 per axis + n (it fits the paper's 7 x 9 evaluation budget).
+    """
 
     joint_names: tuple[str, ...]
     start: FloatArray
@@ -165,13 +228,8 @@ class ShapedJointFamily:
         )
 
     @property
-    def per_axis(self) -> int:
-        return 3
-
-    @property
     def dimension(self) -> int:
-        joints = len(self.joint_names)
-        return 3 * joints + self.design.variables + int(self.variable_duration)
+        return 3 + self.design.variables + int(self.variable_duration)
 
     @property
     def bounds(self) -> FloatArray:
@@ -179,8 +237,7 @@ class ShapedJointFamily:
         from .families import U_ACCEL_BOUNDS as JOINT_ACCEL
         from .families import U_CRUISE_BOUNDS as JOINT_CRUISE
 
-        rows = [JOINT_ACCEL, JOINT_CRUISE, JERK_SHARE_BOUNDS] * len(self.joint_names)
-        rows += self.design.bounds
+        rows = [JOINT_ACCEL, JOINT_CRUISE, JERK_SHARE_BOUNDS, *self.design.bounds]
         if self.variable_duration:
             rows.append((0.0, 1.0))
         return np.array(rows, dtype=float)
@@ -201,27 +258,25 @@ class ShapedJointFamily:
         return min(self.shortest + u * (self.max_duration - self.shortest), self.max_duration)
 
     def _split(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
-        joints = 3 * len(self.joint_names)
-        return x[:joints], x[joints : joints + self.design.variables]
+        return x[:3], x[3 : 3 + self.design.variables]
 
-    def decode(self, x: FloatArray) -> JointSpaceTrajectory:
+    def decode(self, x: FloatArray) -> SharedShapeTrajectory:
         x = np.clip(np.asarray(x, dtype=float), self.bounds[:, 0], self.bounds[:, 1])
         axis_x, shaper_x = self._split(x)
         shaper = self.design.shaper(shaper_x)
         base_duration = _base_duration(self.duration_of(x), shaper.length)
-        profiles = []
-        for axis, (q0, q1) in enumerate(zip(self.start, self.goal, strict=True)):
-            u = axis_x[3 * axis : 3 * axis + 3]
-            accel_fraction = float(u[0])
-            decel_fraction = (1.0 - accel_fraction) * (1.0 - float(u[1]))
-            base = DoubleS.fixed_time(
-                float(q0), float(q1), base_duration, accel_fraction, decel_fraction, u[2], u[2]
-            )
-            profiles.append(ShapedProfile(base, shaper))
-        return JointSpaceTrajectory(self.joint_names, tuple(profiles))
+        accel_fraction = float(axis_x[0])
+        decel_fraction = (1.0 - accel_fraction) * (1.0 - float(axis_x[1]))
+        jerk_share = float(axis_x[2])
+        unit = DoubleS.fixed_time(
+            0.0, 1.0, base_duration, accel_fraction, decel_fraction, jerk_share, jerk_share
+        )
+        return SharedShapeTrajectory(
+            self.joint_names, self.start, self.goal, ShapedProfile(unit, shaper)
+        )
 
     def fitness_function(
-        self, objective: str, weights: Weights = Weights(), evaluator: Evaluator | None = None
+        self, objective: str, weights: Weights = DEFAULT_WEIGHTS, evaluator: Evaluator | None = None
     ) -> FitnessFunction:
         return trajectory_fitness_function(self.decode, self.limits, objective, weights, evaluator)
 
@@ -232,24 +287,57 @@ class ShapedJointFamily:
         x = np.concatenate([axis_x, shaper_x])
         return np.append(x, u_t) if self.variable_duration else x
 
-    def default_x(self) -> FloatArray:
-        """The one-third-rule base (or its always-feasible fallback) in T - L, seed shaper."""
+    def _best_shared(self, per_axis: FloatArray, u_t: float) -> FloatArray | None:
+        """Of the axes' own shapes, the one that, given to every axis, keeps every limit with
+        the smallest largest peak |a| / a_max (None if none does)."""
+        from .objectives import limit_excess, ratio_to_limit
+
         shaper_x = self.design.seed()
+        best, best_value = None, math.inf
+        limits = self.limits
+        for axis in range(len(self.joint_names)):
+            x = self._with_shaper(per_axis[3 * axis : 3 * axis + 3], shaper_x, u_t)
+            trajectory = self.decode(x)
+            if limit_excess(
+                trajectory.peak_velocity,
+                trajectory.peak_acceleration,
+                trajectory.peak_jerk,
+                trajectory.duration,
+                limits,
+            ):
+                continue
+            value = float(
+                np.max(ratio_to_limit(trajectory.peak_acceleration, limits.max_acceleration))
+            )
+            if value < best_value:
+                best, best_value = x, value
+        return best
+
+    def default_x(self) -> FloatArray:
+        """The one-third rule in T - L with the seed shaper; where that breaks a limit, the
+        best of the axes' always-feasible synchronised shapes."""
+        shaper_x = self.design.seed()
+        x = self._with_shaper(np.array([1.0 / 3.0, 0.5, 0.5]), shaper_x, 1.0)
+        trajectory = self.decode(x)
+        from .objectives import trajectory_excess
+
+        if trajectory_excess(trajectory, self.limits) <= 0.0:
+            return x
         budget = _base_duration(self.max_duration, self.design.shaper(shaper_x).length)
-        axis_x = self._base_family(budget).default_x()
-        return self._with_shaper(axis_x, shaper_x, 1.0)
+        fallback = self._best_shared(self._base_family(budget).default_x(), 1.0)
+        return x if fallback is None else fallback
 
     def analytic_x(self, objective: str) -> FloatArray | None:
-        """The closed-form design: least peak |a| per axis in T - L with the seed shaper
-        (for 'duration': the fastest base)."""
+        """The closed-form design: the seed shaper, and the base shape of least peak |a| in
+        T - L (each axis's closed form a*(J) tried on all axes; for 'duration' the fastest)."""
         shaper_x = self.design.seed()
         budget = _base_duration(self.max_duration, self.design.shaper(shaper_x).length)
         base = self._base_family(budget)
         kind = "duration" if objective == "duration" else "peak_accel_normalized"
-        axis_x = base.analytic_x(kind)
-        if axis_x is None:
+        per_axis = base.analytic_x(kind)
+        if per_axis is None:
             return None
-        return self._with_shaper(axis_x, shaper_x, 0.0 if objective == "duration" else 1.0)
+        return self._best_shared(per_axis, 0.0 if objective == "duration" else 1.0)
 
     def seed_x(self, objective: str) -> FloatArray | None:
         return self.analytic_x(objective)
@@ -401,7 +489,7 @@ class ShapedPathFamily:
         return ShapedPathCandidate(trajectory, peaks[0], peaks[1], peaks[2])
 
     def fitness_function(
-        self, objective: str, weights: Weights = Weights(), evaluator: Evaluator | None = None
+        self, objective: str, weights: Weights = DEFAULT_WEIGHTS, evaluator: Evaluator | None = None
     ) -> FitnessFunction:
         return trajectory_fitness_function(self.decode, self.limits, objective, weights, evaluator)
 
@@ -419,13 +507,17 @@ class ShapedPathFamily:
         x = self._assemble([hand] * len(self.path.segments), 1.0)
         if self.fitness_function("peak_accel_normalized")(x[None])[0] < 1e9:
             return x
-        shapes = [
-            np.array(_encode_shape(p.fastest().shape)) for p in self.path.planners
-        ]
+        shapes = [np.array(_encode_shape(p.fastest().shape)) for p in self.path.planners]
         return self._assemble(shapes, 1.0)
 
+    def _planners(self) -> tuple[SegmentPlanner, ...]:
+        planners = tuple(p for p in self.path.planners if isinstance(p, SegmentPlanner))
+        assert len(planners) == len(self.path.planners), "shaped paths have no blends"
+        return planners
+
     def analytic_x(self, objective: str) -> FloatArray | None:
-        return None
+        """The seed: a path's base has no closed form, its shaper has."""
+        return self.seed_x(objective)
 
     def seed_x(self, objective: str) -> FloatArray | None:
         """The smoothest lambda shapes of each segment in its share of T - L (the path
@@ -435,7 +527,7 @@ class ShapedPathFamily:
         try:
             shapes = [
                 np.array(_encode_shape(planner.smoothest(_base_duration(float(d), length)).shape))
-                for planner, d in zip(self.path.planners, durations, strict=True)
+                for planner, d in zip(self._planners(), durations, strict=True)
             ]
         except InfeasibleError:
             return None

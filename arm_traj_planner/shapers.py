@@ -23,6 +23,7 @@ half period t_d / 2 = 1 / (2 f sqrt(1 - zeta^2)):
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -35,11 +36,8 @@ from .profiles import Profile1D, ProfileError
 
 FloatArray = NDArray[np.float64]
 
-SHAPERS = ("zv", "zvd", "zvdd", "ei", "ei2", "ei3", "auto", "optimized")
-"""Names of the ``shaper`` parameter / request field. ``auto``: the binomial ZV^n with the
-smallest n that holds the band below BAND_TOLERANCE (the closed-form answer); ``optimized``:
-the optimisers tune the base profile and one design frequency per ZV factor together, from
-``auto`` as the seed."""
+# The ``shaper`` parameter's names are config.SHAPERS: the fixed ones below, plus ``auto`` and
+# ``optimized`` (the ZV-product band designs of shaped_family.py).
 
 EI_VIBRATION_TOLERANCE = 0.05  # Klipper's SHAPER_VIBRATION_REDUCTION = 20
 MAX_BINOMIAL_ORDER = 12
@@ -58,7 +56,7 @@ class Shaper:
         amplitudes = tuple(float(a) for a in self.amplitudes)
         if not times or len(times) != len(amplitudes):
             raise ValueError("a shaper needs as many impulse times as amplitudes, at least one")
-        if times[0] != 0.0 or any(b < a for a, b in zip(times, times[1:], strict=False)):
+        if times[0] != 0.0 or any(b < a for a, b in itertools.pairwise(times)):
             raise ValueError(f"impulse times must start at 0 and not decrease, got {times}")
         if any(not (a > 0.0 and math.isfinite(a)) for a in amplitudes):
             raise ValueError(f"impulse amplitudes must be positive, got {amplitudes}")
@@ -129,17 +127,23 @@ def zv_product(frequencies_hz: Sequence[float], damping_ratio: float) -> Shaper:
     return Shaper(shaper.times, shaper.amplitudes, "zv-product")
 
 
-def ei(frequency_hz: float, damping_ratio: float, tolerance: float = EI_VIBRATION_TOLERANCE) -> Shaper:
+def ei(
+    frequency_hz: float, damping_ratio: float, tolerance: float = EI_VIBRATION_TOLERANCE
+) -> Shaper:
     """Extra-insensitive shaper (3 impulses), Klipper's fit in zeta and the tolerance."""
     _, period = _damped(frequency_hz, damping_ratio)
     v, dr = tolerance, damping_ratio
     a1 = (0.24968 + 0.24961 * v) + ((0.80008 + 1.23328 * v) + (0.49599 + 3.17316 * v) * dr) * dr
     a3 = (0.25149 + 0.21474 * v) + ((-0.83249 + 1.41498 * v) + (0.85181 - 4.90094 * v) * dr) * dr
     a2 = 1.0 - a1 - a3
-    t2 = 0.4999 + (
-        ((0.46159 + 8.57843 * v) * v)
-        + (((4.26169 - 108.644 * v) * v) + ((1.75601 + 336.989 * v) * v) * dr) * dr
-    ) * dr
+    t2 = (
+        0.4999
+        + (
+            ((0.46159 + 8.57843 * v) * v)
+            + (((4.26169 - 108.644 * v) * v) + ((1.75601 + 336.989 * v) * v) * dr) * dr
+        )
+        * dr
+    )
     return Shaper((0.0, t2 * period, period), (a1, a2, a3), "ei")
 
 
@@ -244,16 +248,20 @@ class ShapedProfile:
 
     def _evaluate(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         times = np.asarray(t, dtype=float)
-        position = np.zeros_like(times)
-        velocity = np.zeros_like(times)
-        acceleration = np.zeros_like(times)
-        jerk = np.zeros_like(times)
-        for delay, amplitude in zip(self.shaper.times, self.shaper.amplitudes, strict=True):
-            p, v, a = self.base.at_time(times - delay)
-            position = position + amplitude * p
-            velocity = velocity + amplitude * v
-            acceleration = acceleration + amplitude * a
-            jerk = jerk + amplitude * self.base.jerk_at(times - delay)
+        delays = np.asarray(self.shaper.times)
+        amplitudes = np.asarray(self.shaper.amplitudes)
+        # Every impulse's delayed copy in one call: (..., n_impulses) times.
+        shifted = times[..., None] - delays
+        evaluate = getattr(self.base, "_evaluate", None)
+        if evaluate is not None:
+            p, v, a, j = evaluate(shifted)
+        else:
+            p, v, a = self.base.at_time(shifted)
+            j = self.base.jerk_at(shifted)
+        position = np.asarray(p) @ amplitudes
+        velocity = np.asarray(v) @ amplitudes
+        acceleration = np.asarray(a) @ amplitudes
+        jerk = np.asarray(j) @ amplitudes
         # At and after the end: exactly the goal at rest (the amplitudes sum to 1 only to
         # round-off).
         done = times >= self.duration
@@ -286,7 +294,7 @@ class ShapedProfile:
         points = np.asarray(self.breakpoints)
         mids = 0.5 * (points[:-1] + points[1:])
         _, v_pts, a_pts, _ = self._evaluate(points)
-        _, v_mid, a_mid, j_mid = self._evaluate(mids)
+        _, _, a_mid, j_mid = self._evaluate(mids)
         peak_v = float(np.max(np.abs(v_pts)))
         # Where a crosses zero inside a piece (a linear there) v has an extremum.
         crossing = (a_pts[:-1] * a_pts[1:]) < 0.0
