@@ -323,22 +323,29 @@ FitnessFunction = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 """The optimisers' objective: (n, d) candidates in, (n,) fitness out (lower is better)."""
 
 
-def model_evaluator(residual_of: Callable[[Any], float]) -> Evaluator:
-    """``fitness: model`` with a payload model: the planned peaks plus ``residual_of(t)``
-    (payload.PayloadModel.residual: the worst residual over the band, m)."""
+@dataclass(frozen=True)
+class ModelEvaluator:
+    """``fitness: model`` with a payload model: the planned peaks plus ``model.residual(t)``
+    (payload.PayloadModel: the worst residual over the band, m). A family with a batch path
+    for the residual (shaped_family.ShapedJointFamily) reads ``model`` itself."""
 
-    def evaluate(trajectories: Sequence[Any]) -> list[Measurement]:
+    model: Any
+
+    def __call__(self, trajectories: Sequence[Any]) -> list[Measurement]:
         return [
             Measurement(
                 peak_acceleration=np.asarray(t.peak_acceleration, dtype=float),
                 peak_jerk=np.asarray(t.peak_jerk, dtype=float),
                 duration=float(t.duration),
-                residual_vibration=float(residual_of(t)),
+                residual_vibration=float(self.model.residual(t)),
             )
             for t in trajectories
         ]
 
-    return evaluate
+
+def model_evaluator(model: Any) -> ModelEvaluator:
+    """The Evaluator of ``fitness: model`` with the payload model ``model``."""
+    return ModelEvaluator(model)
 
 
 def model_measurement(trajectory: Any) -> Measurement:

@@ -146,6 +146,13 @@ class SampleWeights:
     velocity: ComplexArray
     acceleration: ComplexArray
 
+    @functools.cached_property
+    def stacked(self) -> FloatArray:
+        """(3M, 2F): the three weight sets one above the other, real and imaginary parts side
+        by side, so a batch of samples costs one real matrix product."""
+        weights = np.concatenate([self.position, self.velocity, self.acceleration], axis=0)
+        return np.ascontiguousarray(np.concatenate([weights.real, weights.imag], axis=1))
+
 
 def sample_weights(
     times: FloatArray, frequencies_hz: FloatArray, damping_ratio: float
@@ -238,12 +245,12 @@ def end_phasors(
     """Y (..., F, 2) of tool samples (..., M, 2): the mode's state at the move's end."""
     # Position relative to the start: the weights of a constant sum to ~0, not exactly.
     relative = position - position[..., :1, :]
-    y = (
-        np.einsum("...mc,mf->...fc", relative, weights.position)
-        + np.einsum("...mc,mf->...fc", velocity, weights.velocity)
-        + np.einsum("...mc,mf->...fc", acceleration, weights.acceleration)
-    )
-    return y
+    samples = np.concatenate([relative, velocity, acceleration], axis=-2)  # (..., 3M, 2)
+    stacked = weights.stacked  # (3M, 2F) real: [Re W | Im W]
+    product = np.swapaxes(samples, -1, -2) @ stacked  # (..., 2, 2F), real BLAS
+    f = weights.frequencies_hz.size
+    phasors = product[..., :f] + 1j * product[..., f:]
+    return np.swapaxes(phasors, -1, -2)
 
 
 def residual_amplitudes(phasors: ComplexArray, damped_omega: FloatArray) -> FloatArray:
@@ -316,6 +323,26 @@ class PayloadModel:
         fine_values = self.spectrum(trajectory, fine)
         best = int(np.argmax(fine_values))
         return float(fine_values[best]), float(fine[best])
+
+    def largest_after(
+        self, trajectory: object, frequency_hz: float, window: float, rate_hz: float = 1000.0
+    ) -> float:
+        """Largest displacement (m) of the free oscillation within ``window`` s after the end
+        at ``frequency_hz``: what a sensor that takes the largest sample after the end reads
+        (slightly below the envelope :meth:`spectrum` gives: the decay within the first
+        half period)."""
+        poles, damped = _poles(np.array([frequency_hz]), self.mode.damping_ratio)
+        duration = float(trajectory.duration)  # type: ignore[attr-defined]
+        rate = max(rate_hz, model_rate_hz(frequency_hz))
+        weights = uniform_sample_weights(
+            duration, rate, np.array([frequency_hz]), self.mode.damping_ratio
+        )
+        states = trajectory.at_time(weights.times)  # type: ignore[attr-defined]
+        tool = tool_horizontal_state(states[0], states[1], states[2], self.tool_offset)
+        phasor = end_phasors(weights, *tool)[0]  # (2,)
+        after = np.arange(0.0, window, 1e-3)
+        rotation = np.exp(poles[0] * after)[:, None] * phasor[None, :]
+        return float(np.max(np.linalg.norm(rotation.imag, axis=1)) / damped[0])
 
     def displacement_during(
         self, trajectory: object, frequency_hz: float | None = None, rate_hz: float = 1000.0

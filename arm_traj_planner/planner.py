@@ -633,7 +633,7 @@ def plan(
     )
     if resolved.fitness == "model":
         evaluator = (
-            model_evaluator(PayloadModel(resolved.payload, config.tool_offset).residual)
+            model_evaluator(PayloadModel(resolved.payload, config.tool_offset))
             if needs_payload_model(resolved.objective, config)
             else None
         )

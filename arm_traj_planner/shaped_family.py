@@ -29,6 +29,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -42,9 +43,27 @@ from .cartesian import (
 )
 from .families import DEFAULT_WEIGHTS, JointMoveFamily
 from .kinematics import GantryKinematics
-from .objectives import Evaluator, FitnessFunction, Limits, Weights, trajectory_fitness_function
+from .objectives import (
+    Evaluator,
+    FitnessFunction,
+    Limits,
+    Measurement,
+    ModelEvaluator,
+    Weights,
+    limit_excesses,
+    objective_value,
+    penalized_rows,
+    trajectory_fitness_function,
+)
 from .path_family import PATH_JERK_SHARE_BOUNDS, U_ACCEL_BOUNDS, U_CRUISE_BOUNDS, PathMoveFamily
-from .payload import PayloadMode
+from .payload import (
+    PayloadMode,
+    end_phasors,
+    model_rate_hz,
+    residual_amplitudes,
+    tool_horizontal_state,
+    uniform_sample_weights,
+)
 from .profiles import AxisLimits, DoubleS, InfeasibleError
 from .shapers import ShapedProfile, Shaper, named_shaper, zv_product
 
@@ -56,6 +75,7 @@ unshaped): the ZV factors are added until the band is below it."""
 MAX_FACTORS = 10
 RATIO_MARGIN = 0.1  # design ratios may go this far beyond the band's edges
 MIN_BASE_DURATION = 1e-3
+BATCH_CHUNK = 8  # candidates per block of the batch path (cache-sized)
 
 
 def chebyshev_ratios(band: float, factors: int) -> tuple[float, ...]:
@@ -128,6 +148,96 @@ class ShaperDesign:
     @cached_property
     def seed_length(self) -> float:
         return self.shaper(self.seed()).length
+
+
+@dataclass(frozen=True)
+class _UnitTables:
+    """DoubleS._segments of n unit profiles (0 -> 1): starts (n, 8), anchors (n, 9),
+    states (n, 9, 4) = (position, velocity, acceleration, jerk) at each anchor."""
+
+    starts: FloatArray
+    anchors: FloatArray
+    states: FloatArray
+
+
+def _unit_tables(
+    u_accel: FloatArray, u_cruise: FloatArray, jerk_share: FloatArray, duration: FloatArray
+) -> _UnitTables:
+    """The segment tables of DoubleS.fixed_time(0, 1, T, a, (1 - a)(1 - c), s, s), batched
+    (the same arithmetic, including families' ulp nudges)."""
+    from .families import _cruise_times, _fit_decel_times
+
+    ta = u_accel * duration
+    td = _fit_decel_times(duration, ta, (1.0 - u_accel) * (1.0 - u_cruise) * duration)
+    tv = _cruise_times(duration, ta, td)
+    tj1 = np.minimum(jerk_share * 0.5 * ta, 0.5 * ta)
+    tj2 = np.minimum(jerk_share * 0.5 * td, 0.5 * td)
+    end = ta + tv + td
+    decel_start = ta + tv
+    starts = np.stack(
+        [np.zeros_like(ta), tj1, ta - tj1, ta, decel_start, decel_start + tj2, end - tj2, end],
+        axis=1,
+    )
+    anchors = np.stack(
+        [np.zeros_like(ta), np.zeros_like(ta), tj1, ta, ta, decel_start, end - tj2, end, end],
+        axis=1,
+    )
+    speed = 1.0 / (0.5 * ta + tv + 0.5 * td)
+    accel = speed / (ta - tj1)
+    decel = speed / (td - tj2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        accel_jerk = np.where(tj1 > 0.0, accel / tj1, 0.0)
+        decel_jerk = np.where(tj2 > 0.0, decel / tj2, 0.0)
+    zero = np.zeros_like(ta)
+    accel_end_position = speed * 0.5 * ta
+    states = np.stack(
+        [
+            np.stack([zero, zero, zero, zero], axis=1),
+            np.stack([zero, zero, zero, accel_jerk], axis=1),
+            np.stack([accel * tj1**2 / 6.0, accel * 0.5 * tj1, accel, zero], axis=1),
+            np.stack([accel_end_position, speed, zero, -accel_jerk], axis=1),
+            np.stack([accel_end_position, speed, zero, zero], axis=1),
+            np.stack([1.0 - speed * 0.5 * td, speed, zero, -decel_jerk], axis=1),
+            np.stack([1.0 - decel * tj2**2 / 6.0, decel * 0.5 * tj2, -decel, zero], axis=1),
+            np.stack([zero + 1.0, zero, zero, decel_jerk], axis=1),
+            np.stack([zero + 1.0, zero, zero, zero], axis=1),
+        ],
+        axis=1,
+    )
+    return _UnitTables(starts, anchors, states)
+
+
+_ROW_LIFT = 2.0**14  # s: above any time a row holds (moves <= 3600 s plus a shaper); a power
+# of two, so adding it to a time of a few seconds loses no more than a few ulps of 2^14 s.
+
+
+def _evaluate_tables(
+    table: _UnitTables, times: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """DoubleS._evaluate of each candidate's unit table at times (n, ...)."""
+    n = times.shape[0]
+    flat = times.reshape(n, -1)
+    # searchsorted(starts, t, side="right") per row, and t <= 0 is the rest before the start:
+    # one search over all rows, each row's starts lifted by rank (they stay sorted).
+    lift = (np.arange(n, dtype=float) * _ROW_LIFT)[:, None]
+    concatenated = (table.starts + lift).ravel()
+    found = np.searchsorted(concatenated, (flat + lift).ravel(), side="right").reshape(n, -1)
+    row = found - 8 * np.arange(n)[:, None]
+    row = np.where(flat <= 0.0, 0, np.clip(row, 0, 8))
+    flat_row = row + 9 * np.arange(n)[:, None]
+    dt = flat - np.take(table.anchors.ravel(), flat_row)
+    columns = table.states.reshape(n * 9, 4).T  # (4, n * 9): one gather per state
+    p0, v0, a0, jerk = (np.take(column, flat_row) for column in columns)
+    position = p0 + dt * (v0 + dt * (0.5 * a0 + dt * jerk / 6.0))
+    velocity = v0 + dt * (a0 + 0.5 * dt * jerk)
+    acceleration = a0 + dt * jerk
+    shape = times.shape
+    return (
+        position.reshape(shape),
+        velocity.reshape(shape),
+        acceleration.reshape(shape),
+        jerk.reshape(shape),
+    )
 
 
 class SharedShapeTrajectory:
@@ -278,7 +388,146 @@ class ShapedJointFamily:
     def fitness_function(
         self, objective: str, weights: Weights = DEFAULT_WEIGHTS, evaluator: Evaluator | None = None
     ) -> FitnessFunction:
+        """The optimisers' objective. With the payload model (objectives.ModelEvaluator) at a
+        fixed duration: the batch path (:meth:`batch_measure`, the whole swarm in array
+        operations); otherwise decode each candidate (the object path, the reference)."""
+        if isinstance(evaluator, ModelEvaluator) and not self.variable_duration:
+            return self._batch_fitness(objective, weights, evaluator.model)
         return trajectory_fitness_function(self.decode, self.limits, objective, weights, evaluator)
+
+    def reference_fitness_function(
+        self, objective: str, weights: Weights = DEFAULT_WEIGHTS, evaluator: Evaluator | None = None
+    ) -> FitnessFunction:
+        """The object path of :meth:`fitness_function` (what the batch path is tested against)."""
+        return trajectory_fitness_function(self.decode, self.limits, objective, weights, evaluator)
+
+    def _batch_fitness(self, objective: str, weights: Weights, model: Any) -> FitnessFunction:
+        limits = self.limits
+
+        def fitness_of(candidates: FloatArray) -> FloatArray:
+            X = np.atleast_2d(np.asarray(candidates, dtype=float))
+            peaks_v, peaks_a, peaks_j, residual = self.batch_measure(X, model)
+            excess = limit_excesses(
+                peaks_v, peaks_a, peaks_j, np.full(X.shape[0], self.max_duration), limits
+            )
+            values = penalized_rows(excess)
+            for row in np.flatnonzero(excess <= 0.0):
+                measurement = Measurement(
+                    peak_acceleration=peaks_a[row],
+                    peak_jerk=peaks_j[row],
+                    duration=self.max_duration,
+                    residual_vibration=float(residual[row]),
+                )
+                values[row] = objective_value(objective, measurement, limits, weights)
+            return values
+
+        return fitness_of
+
+    def _batch_shapers(self, shaper_x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Impulse times (n, I) and amplitudes (I,) of every candidate's shaper."""
+        if self.design.kind != "optimized":
+            shaper = self.design.shaper(shaper_x[0])
+            times = np.broadcast_to(
+                np.asarray(shaper.times), (shaper_x.shape[0], len(shaper.times))
+            )
+            return np.asarray(times), np.asarray(shaper.amplitudes)
+        zeta = self.design.mode.damping_ratio
+        root = math.sqrt(1.0 - zeta**2)
+        k_factor = math.exp(-zeta * math.pi / root)
+        half_periods = 0.5 / (self.design.mode.frequency_hz * shaper_x * root)  # (n, factors)
+        factors = shaper_x.shape[1]
+        masks = (np.arange(2**factors)[:, None] >> np.arange(factors)[None, :]) & 1  # (I, k)
+        times = half_periods @ masks.T.astype(float)  # (n, I)
+        amplitudes = (
+            np.prod(np.where(masks == 1, k_factor, 1.0), axis=1) / (1 + k_factor) ** factors
+        )
+        return times, amplitudes
+
+    def batch_measure(
+        self, candidates: FloatArray, model: Any
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """(peak |v|, peak |a|, peak |j|) per joint, (n, joints) each, and the worst residual
+        over the band (n,) of every candidate, in array operations over the swarm.
+
+        The same arithmetic as decode() + ShapedProfile's peaks + PayloadModel.residual, only
+        batched: the unit double-S's segment table per candidate (DoubleS._segments with
+        q0 = 0, q1 = 1), every impulse's delayed copy evaluated at once. Fixed duration only.
+        """
+        X = np.clip(np.atleast_2d(candidates), self.bounds[:, 0], self.bounds[:, 1])
+        if X.shape[0] > BATCH_CHUNK:
+            # Blocks that stay in cache: one (n x samples x impulses) array for a whole swarm
+            # is memory-bound and slower than the object path.
+            parts = [
+                self.batch_measure(X[i : i + BATCH_CHUNK], model)
+                for i in range(0, X.shape[0], BATCH_CHUNK)
+            ]
+            v, a, j, r = zip(*parts, strict=True)
+            return np.concatenate(v), np.concatenate(a), np.concatenate(j), np.concatenate(r)
+        n = X.shape[0]
+        duration = self.max_duration
+        delays, amplitudes = self._batch_shapers(X[:, 3 : 3 + self.design.variables])
+        length = delays[:, -1] if self.design.kind != "optimized" else np.max(delays, axis=1)
+        base = duration - length
+        for _ in range(8):
+            over = base + length > duration
+            if not over.any():
+                break
+            base = np.where(over, np.nextafter(base, 0.0), base)
+        base = np.maximum(base, MIN_BASE_DURATION)
+        table = _unit_tables(X[:, 0], X[:, 1], X[:, 2], base)
+        end = base + length  # (n,)
+
+        def unit(times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+            """Shaped unit p, v, a, j at times (n, m)."""
+            p, v, a, j = _evaluate_tables(table, times[:, :, None] - delays[:, None, :])
+            done = times >= end[:, None]
+            return (
+                np.where(done, 1.0, p @ amplitudes),
+                np.where(done, 0.0, v @ amplitudes),
+                np.where(done, 0.0, a @ amplitudes),
+                np.where(done, 0.0, j @ amplitudes),
+            )
+
+        # Peaks: a piecewise linear between the shifted breakpoints, j constant on pieces,
+        # v extreme at breakpoints or where a crosses zero (ShapedProfile._peaks).
+        points = np.sort((table.starts[:, None, :] + delays[:, :, None]).reshape(n, -1), axis=1)
+        points = np.concatenate([np.zeros((n, 1)), points], axis=1)
+        mids = 0.5 * (points[:, :-1] + points[:, 1:])
+        _, v_pts, a_pts, _ = unit(points)
+        _, _, a_mid, j_mid = unit(mids)
+        left, right = points[:, :-1], points[:, 1:]
+        a_left, a_right = a_pts[:, :-1], a_pts[:, 1:]
+        crossing = (a_left * a_right) < 0.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            roots = np.where(crossing, left + (right - left) * a_left / (a_left - a_right), 0.0)
+        v_roots = np.where(crossing, unit(roots)[1], 0.0)
+        unit_v = np.maximum(np.max(np.abs(v_pts), axis=1), np.max(np.abs(v_roots), axis=1))
+        unit_a = np.maximum(np.max(np.abs(a_pts), axis=1), np.max(np.abs(a_mid), axis=1))
+        unit_j = np.max(np.abs(j_mid), axis=1)
+        # An empty jerk ramp is an acceleration step: infinite jerk (DoubleS.peak_jerk).
+        step = (table.starts[:, 1] == 0.0) | (table.starts[:, 5] == table.starts[:, 4])
+        unit_j = np.where(step, math.inf, unit_j)
+        distance = np.abs(self.goal - self.start)
+        moving = distance != 0.0
+        peaks_v = unit_v[:, None] * distance
+        peaks_a = unit_a[:, None] * distance
+        peaks_j = np.where(moving, unit_j[:, None] * distance, 0.0)
+        # The residual: sample the joints on the model's grid, the tool point's state, the
+        # end phasors for every band frequency in one product.
+        frequencies = model.frequencies(duration)
+        rate = model_rate_hz(float(np.max(frequencies)))
+        weights = uniform_sample_weights(duration, rate, frequencies, model.mode.damping_ratio)
+        times = np.broadcast_to(weights.times, (n, weights.times.size))
+        lam, lam_v, lam_a, _ = unit(np.ascontiguousarray(times))
+        distance_signed = self.goal - self.start
+        positions = self.start + lam[..., None] * distance_signed
+        velocities = lam_v[..., None] * distance_signed
+        accelerations = lam_a[..., None] * distance_signed
+        tool = tool_horizontal_state(positions, velocities, accelerations, model.tool_offset)
+        residual = np.max(
+            residual_amplitudes(end_phasors(weights, *tool), weights.damped_omega), axis=1
+        )
+        return peaks_v, peaks_a, peaks_j, residual
 
     def separable(self, objective: str) -> bool:
         return False
@@ -507,7 +756,7 @@ class ShapedPathFamily:
         x = self._assemble([hand] * len(self.path.segments), 1.0)
         if self.fitness_function("peak_accel_normalized")(x[None])[0] < 1e9:
             return x
-        shapes = [np.array(_encode_shape(p.fastest().shape)) for p in self.path.planners]
+        shapes = [np.array(_encode_shape(p.fastest().shape)) for p in self._planners()]
         return self._assemble(shapes, 1.0)
 
     def _planners(self) -> tuple[SegmentPlanner, ...]:

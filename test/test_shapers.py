@@ -229,3 +229,35 @@ def test_shaped_cartesian_moves_stay_on_the_path_and_beat_the_paper_objective(mo
         off_path = np.maximum(off_path, np.abs(tool[:, 2] - 0.1))
     assert off_path.max() <= 1e-6
     np.testing.assert_allclose(tool[-1], fields["goal"], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize(("kind", "band"), [("optimized", 0.1), ("zvd", 0.1), ("optimized", 0.0)])
+def test_batch_path_equals_the_object_path(kind: str, band: float) -> None:
+    """The swarm's batch fitness (segment tables, every impulse at once) gives the values of
+    decoding each candidate and measuring it (ShapedProfile peaks + PayloadModel.residual)."""
+    from arm_traj_planner.families import axis_limits_from
+    from arm_traj_planner.objectives import Weights, model_evaluator
+    from arm_traj_planner.shaped_family import ShapedJointFamily, ShaperDesign
+
+    config = cfg.PlannerConfig()
+    limits = axis_limits_from(config.max_velocity, config.max_acceleration, config.max_jerk)
+    mode = PayloadMode(F, ZETA, band)
+    family = ShapedJointFamily(
+        tuple(config.joint_names),
+        np.array(START),
+        np.array(GOAL),
+        limits,
+        3.0,
+        ShaperDesign(kind, mode),
+    )
+    evaluator = model_evaluator(PayloadModel(mode, 0.05))
+    rng = np.random.default_rng(1)
+    candidates = rng.uniform(family.bounds[:, 0], family.bounds[:, 1], (40, family.dimension))
+    candidates[0] = family.analytic_x("weighted")
+    candidates[1, 2] = 0.0  # no jerk ramps: an acceleration step, infinite jerk
+    for objective in ("weighted", "residual_vibration"):
+        weights = Weights(vibration=0.02)
+        batch = family.fitness_function(objective, weights, evaluator)(candidates)
+        reference = family.reference_fitness_function(objective, weights, evaluator)(candidates)
+        np.testing.assert_allclose(batch, reference, rtol=1e-8)
+        assert np.any(batch < 1e9) and np.any(batch >= 1e9)
