@@ -68,27 +68,29 @@ def default_trajectory() -> Any:
     ).trajectory
 
 
-def bare_core_rtf(rate_hz: float, trajectory: Any, repeats: int = 5) -> tuple[float, float]:
+def bare_core_rtf(rate_hz: float, trajectory: Any, repeats: int = 5) -> tuple[float, float, float]:
     """RTFs of GantrySim alone (payload on) over the move + settle time, best of ``repeats``:
-    (set_reference + step every step, as before issue 12; the trial as one table, run())."""
+    (set_reference + step every step, as before issue 12; the trial as one table, run();
+    the step loop's CPU-time RTF, sim seconds per CPU second)."""
     steps = round((trajectory.duration + SETTLE_S) * rate_hz)
     times = np.arange(steps) / rate_hz
     p, v, a = trajectory.at_time(np.minimum(times, trajectory.duration))
     every = tuple(max(1, round(rate_hz / r)) for r in (50.0, 120.0, 60.0))  # trial rates
-    best_steps = best_table = np.inf
+    best_steps = best_table = best_cpu = np.inf
     with GantrySim(SimConfig(physics_rate_hz=rate_hz)) as sim:
         for _ in range(repeats):
             sim.reset(START)
-            began = time.perf_counter()
+            began, cpu = time.perf_counter(), time.process_time()
             for k in range(steps):
                 sim.set_reference(p[k].tolist(), v[k].tolist(), a[k].tolist())
                 sim.step()
             best_steps = min(best_steps, time.perf_counter() - began)
+            best_cpu = min(best_cpu, time.process_time() - cpu)
             sim.reset(START)
             began = time.perf_counter()
             sim.run(p, v, a, every)  # type: ignore[arg-type]
             best_table = min(best_table, time.perf_counter() - began)
-    return steps / rate_hz / best_steps, steps / rate_hz / best_table
+    return steps / rate_hz / best_steps, steps / rate_hz / best_table, steps / rate_hz / best_cpu
 
 
 def start_sim(name: str, overrides: list[str]) -> Bringup:
@@ -98,9 +100,12 @@ def start_sim(name: str, overrides: list[str]) -> Bringup:
     return bringup
 
 
-def node_trial_figures(node: Any, rate_hz: float, trajectory: Any) -> tuple[dict[str, float], Any]:
-    """({transport: median trial RTF through ROS}, measurement) on a sim node at ``rate_hz``,
-    the two transports' trials interleaved so that both see the same machine load."""
+def node_trial_figures(
+    node: Any, rate_hz: float, trajectory: Any
+) -> tuple[dict[str, float], dict[str, float], Any]:
+    """({transport: median trial RTF through ROS}, {transport: the sim process's CPU-time RTF},
+    measurement) on a sim node at ``rate_hz``, the two transports' trials interleaved so that
+    both see the same machine load."""
     name = f"bench_{int(rate_hz)}hz"
     sim = start_sim(name, [f"physics_rate_hz:={rate_hz}"])
     # A node each: an evaluator's channel nodes are named after their parent.
@@ -117,17 +122,22 @@ def node_trial_figures(node: Any, rate_hz: float, trajectory: Any) -> tuple[dict
         measurement = evaluators["record"]([trajectory])[0]
         evaluators["stream"]([trajectory])  # warm both paths up
         walls: dict[str, list[float]] = {transport: [] for transport in evaluators}
+        cpu: dict[str, float] = dict.fromkeys(evaluators, 0.0)
+        pid = sim.processes[0][1].pid
         for _ in range(TRIALS):
             for transport, evaluator in evaluators.items():
                 channel = evaluator.channels[0]
                 prepared = evaluator._prepare(trajectory, channel)
-                began = time.perf_counter()
+                began, cpu_began = time.perf_counter(), cpu_seconds(pid)
                 channel.run(prepared.message, prepared.start, prepared.duration, SETTLE_S, 5.0)
                 walls[transport].append(time.perf_counter() - began)
-        return {
-            transport: (trajectory.duration + SETTLE_S) / float(np.median(times))
-            for transport, times in walls.items()
-        }, measurement
+                cpu[transport] += cpu_seconds(pid) - cpu_began
+        trial_s = trajectory.duration + SETTLE_S
+        return (
+            {transport: trial_s / float(np.median(times)) for transport, times in walls.items()},
+            {transport: trial_s * TRIALS / seconds for transport, seconds in cpu.items()},
+            measurement,
+        )
     finally:
         for evaluator in evaluators.values():
             evaluator.close()
@@ -241,16 +251,23 @@ def main() -> int:
         f"{'rate':>7} {'bare steps':>11} {'bare run()':>11} {'node record':>12} "
         f"{'node stream':>12} {'record/bare':>12} {'stream/bare':>12}"
     )
-    measured_peaks = {}
+    measured_peaks, cpu_rows = {}, []
     for rate in (240.0, 1000.0):
-        bare_steps, bare_table = bare_core_rtf(rate, trajectory)
-        node_rtf, measurement = node_trial_figures(node, rate, trajectory)
+        bare_steps, bare_table, bare_cpu = bare_core_rtf(rate, trajectory)
+        node_rtf, node_cpu, measurement = node_trial_figures(node, rate, trajectory)
         measured_peaks[rate] = measurement
         print(
             f"{rate:5.0f}Hz {bare_steps:10.1f}x {bare_table:10.1f}x {node_rtf['record']:11.1f}x "
             f"{node_rtf['stream']:11.1f}x {node_rtf['record'] / bare_steps:12.2f} "
             f"{node_rtf['stream'] / bare_steps:12.2f}"
         )
+        cpu_rows.append(
+            f"{rate:5.0f}Hz {bare_cpu:10.1f}x {'':>11} {node_cpu['record']:11.1f}x "
+            f"{node_cpu['stream']:11.1f}x {node_cpu['record'] / bare_cpu:12.2f} "
+            f"{node_cpu['stream'] / bare_cpu:12.2f}"
+        )
+    print("the same in CPU time (sim seconds per CPU second of the bench / the sim process):")
+    print("\n".join(cpu_rows))
     print(
         "\n# fitness sim through ROS: 7x9 RTPPSO plan of the default move at the shipped "
         f"defaults (best of {REPEATS}; CPU s per plan by process)"

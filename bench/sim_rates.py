@@ -79,9 +79,11 @@ def main() -> int:
     for namespace, rate in RATES.items():
         _, command = node_commands(sims=1, sim_overrides=[f"physics_rate_hz:={rate}"])[1]
         sims.start(namespace, [*command, "-r", f"__ns:=/{namespace}"], log_dir=LOGS)
+    # A parent node each: an evaluator's channel nodes are named after their parent.
+    parents = {namespace: rclpy.create_node(f"bench_{namespace}") for namespace in RATES}
     evaluators = {
-        namespace: SimEvaluator(node, [namespace], JOINTS, 5.0, 1.0, 100.0, 20.0)
-        for namespace in RATES
+        namespace: SimEvaluator(parent, [namespace], JOINTS, 5.0, 1.0, 100.0, 20.0)
+        for namespace, parent in parents.items()
     }
     config = cfg.PlannerConfig()
     limits = Limits(
@@ -129,6 +131,8 @@ def main() -> int:
     finally:
         for evaluator in evaluators.values():
             evaluator.close()
+        for parent in parents.values():
+            parent.destroy_node()
         sims.stop()
         executor.shutdown()
         spin.join(timeout=5.0)

@@ -120,6 +120,16 @@ def validate(
         """(N, J) in the arm's order, zeros where a row is empty (allowed unless required:
         JTC's validate_trajectory_point_field with allow_empty, jtc.cpp:1794-1799 and
         1652-1668); None if every row is."""
+        if (
+            isinstance(rows, np.ndarray)
+            and rows.ndim == 2
+            and rows.shape == (len(times), len(names))
+        ):
+            # A full table (RunTrial's arrays): every row given, the loop below in one step.
+            array = rows[:, order].astype(float)
+            if not np.all(np.isfinite(array)):
+                raise TrajectoryRejected(f"{label} must be finite")
+            return array
         sizes = [len(row) for row in rows]
         if not required and not sizes:  # an empty list: no point gives any
             return None
