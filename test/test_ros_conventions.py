@@ -171,3 +171,33 @@ def test_a_client_script_that_just_ends_exits_0(arms, case):
         )
         assert completed.returncode == 0, completed.stderr
         assert "terminate called" not in completed.stderr
+
+
+def test_the_nodes_exit_0_on_ctrl_c(tmp_path):
+    """SIGINT (Ctrl-C, and the bring-up's first signal) ends each node with 0, no abort."""
+    import signal
+    import time
+
+    from arm_traj_planner.bringup import Bringup, node_commands
+
+    processes = Bringup()
+    ready = {"planner": "serving", "sim_0": "simulated arm at"}
+    try:
+        for name, command in node_commands(sims=1):
+            processes.start(name, [*command, "-r", "__ns:=/exit_check"], log_dir=tmp_path)
+        deadline = time.monotonic() + 60.0
+        while not all(
+            words in (tmp_path / f"{name}.log").read_text() for name, words in ready.items()
+        ):
+            assert time.monotonic() < deadline and not processes.failed(), processes.failed()
+            time.sleep(0.2)
+        time.sleep(2.5)  # past the start-up graph check: spinning, timers and all
+        for _, process in processes.processes:
+            process.send_signal(signal.SIGINT)
+        for name, process in processes.processes:
+            code = process.wait(timeout=30)
+            log = (tmp_path / f"{name}.log").read_text()
+            assert code == 0, f"{name} exited with {code}:\n{log}"
+            assert "terminate called" not in log
+    finally:
+        processes.stop()
