@@ -118,6 +118,26 @@ def test_sim_parameters_are_refused_at_runtime_not_silently_ignored(arms):
     assert interpolate is False  # JTC's default
 
 
+def test_every_sim_parameter_is_read_only(arms):
+    """Whatever parameter the sim node gains, it is read once: declared read_only (rclpy's own
+    use_sim_time is applied at runtime by rclpy)."""
+    from rcl_interfaces.srv import DescribeParameters, ListParameters
+
+    _, client, _ = arms
+    lister = client.node.create_client(ListParameters, "/sim/list_parameters")
+    describer = client.node.create_client(DescribeParameters, "/sim/describe_parameters")
+    try:
+        names = list(client._call(lister, ListParameters.Request(), 20.0).result.names)
+        assert "payload_frequency_hz" in names and "interpolate_from_desired_state" in names
+        request = DescribeParameters.Request(names=names)
+        descriptors = client._call(describer, request, 20.0).descriptors
+        writable = [d.name for d in descriptors if not d.read_only and d.name != "use_sim_time"]
+        assert not writable, f"sim parameters not read_only (set would do nothing): {writable}"
+    finally:
+        client.node.destroy_client(lister)
+        client.node.destroy_client(describer)
+
+
 def test_a_client_created_and_called_at_once_gets_its_answer(arms):
     from arm_traj_planner.client import PlannerClient
 
