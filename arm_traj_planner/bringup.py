@@ -23,7 +23,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .bringup_nodes import bringup_nodes, ros_arguments
+from .bringup_nodes import bringup_nodes, parse_override, ros_arguments
 
 GRACE_PERIOD_S = 5.0
 
@@ -127,6 +127,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     arguments = parser.parse_args(argv)
     if arguments.sims < 0:
         parser.error("--sims must be >= 0")
+    for assignment in (*arguments.planner_param, *arguments.sim_param):
+        try:
+            parse_override(assignment)
+        except ValueError as error:
+            parser.error(str(error))
 
     stopping = False
 

@@ -156,3 +156,11 @@ def test_overrides_are_typed_like_ros_args_and_malformed_ones_refused():
         bringup_nodes(sims=1, sim_overrides=["physics_rate_hz=240"])
     with pytest.raises(ValueError, match="sims"):
         bringup_nodes(sims=-1)
+
+
+def test_bringup_refuses_a_malformed_override_before_starting_anything(capsys):
+    from arm_traj_planner.bringup import main
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--sims", "0", "--planner-param", "max_duration=2.0"])
+    assert exit_info.value.code == 2 and "NAME:=VALUE" in capsys.readouterr().err
