@@ -111,6 +111,7 @@ class Row:
     jerk_exact: bool
     tool: FloatArray  # tool pose (N, 4)
     tool_acceleration: FloatArray  # (N, 3)
+    trajectory: Any = None  # duration + at_time (joint space), for issue 9's payload model
 
 
 def sample_times(duration: float, rate: float = RATE) -> FloatArray:
@@ -145,7 +146,26 @@ def row_from_trajectory(
         True,
         kinematics.joints_to_pose(joints),
         tool_acceleration(joints, velocity, acceleration, kinematics.tool_offset),
+        trajectory,
     )
+
+
+class Stretched:
+    """A TOPP-RA trajectory played uniformly slower to last ``duration`` s (joint space)."""
+
+    def __init__(self, trajectory: Any, duration: float) -> None:
+        self.inner = trajectory
+        self.duration = float(duration)
+        self.rate = float(trajectory.duration) / self.duration
+
+    def at_time(self, t: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
+        inner_t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration) * self.rate
+        inner_t = np.minimum(inner_t, float(self.inner.duration))
+        return (
+            self.inner(inner_t, 0),
+            self.inner(inner_t, 1) * self.rate,
+            self.inner(inner_t, 2) * self.rate**2,
+        )
 
 
 def finite_difference_jerk(t: FloatArray, acceleration: FloatArray) -> FloatArray:
@@ -275,12 +295,9 @@ def toppra_row(
         print("NOTE: TOPP-RA found no parameterisation")
         return None
     optimal = float(trajectory.duration)
-    stretch = optimal / budget  # played slower, uniformly, to last the budget
-
+    stretched = Stretched(trajectory, budget)  # played slower, uniformly, to last the budget
     t = sample_times(budget)
-    joints = trajectory(t * stretch, 0)
-    velocity = trajectory(t * stretch, 1) * stretch
-    acceleration = trajectory(t * stretch, 2) * stretch**2
+    joints, velocity, acceleration = stretched.at_time(t)
     return Row(
         "TOPP-RA (no jerk limit)",
         optimal,
@@ -292,6 +309,7 @@ def toppra_row(
         False,
         kinematics.joints_to_pose(joints),
         tool_acceleration(joints, velocity, acceleration, config.tool_offset),
+        stretched,
     )
 
 
@@ -300,6 +318,20 @@ def toppra_row(
 
 def fmt_axes(values: FloatArray, digits: int = 3) -> str:
     return "/".join(f"{float(v):.{digits}g}" for v in values)
+
+
+def issue9_residuals(row: Row) -> list[float] | None:
+    """Worst residual (m) over each band by issue 9's payload model (the planner's own), or
+    None when it is not on this tree."""
+    try:
+        from arm_traj_planner.payload import PayloadMode, PayloadModel  # type: ignore[attr-defined]
+    except ImportError:
+        return None
+    values = []
+    for frequency, band in BANDS:
+        model = PayloadModel(PayloadMode(frequency, DAMPING, band), PlannerConfig().tool_offset)
+        values.append(model.worst_in_band(row.trajectory)[0])
+    return values
 
 
 def report(rows: list[Row], poses: FloatArray, budget: float) -> None:
@@ -325,6 +357,12 @@ def report(rows: list[Row], poses: FloatArray, budget: float) -> None:
             f"{fmt_axes(peaks_j) + jerk_note:<30}{1e3 * residuals[0]:>11.4f}"
             f"{1e3 * residuals[1]:>11.4f}{1e3 * during:>9.3f}{1e3 * deviation:>8.3f}"
         )
+    cross = [(row.label, issue9_residuals(row)) for row in rows if row.trajectory is not None]
+    if cross and cross[0][1] is not None:
+        print("cross-check, issue 9's payload model (payload.PayloadModel.worst_in_band), mm:")
+        for label, values in cross:
+            assert values is not None
+            print(f"  {label:<26} 4 Hz {1e3 * values[0]:.4f}   7 Hz {1e3 * values[1]:.4f}")
     print(
         "res: worst residual slosh amplitude over the band (4 Hz +-10 %, 7 Hz +-30 %, zeta "
         f"{DAMPING}); disp: largest slosh displacement during the move, both bands; dev: "
