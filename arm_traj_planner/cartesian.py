@@ -147,6 +147,13 @@ class TimedPath(Protocol):
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]: ...
 
 
+class PlannedPath(TimedPath, Protocol):
+    """What SegmentPlanner needs of a path: a TimedPath that can tell it does not move."""
+
+    @property
+    def is_motionless(self) -> bool: ...
+
+
 @dataclass(frozen=True)
 class CartesianSegment:
     """A tool-point path with Q turning linearly in ``lam`` from ``q_start`` to ``q_end`` (rad)."""
@@ -404,7 +411,7 @@ class SegmentPlanner:
     segment starts and ends at rest and the joint limits are symmetric.
     """
 
-    segment: CartesianSegment
+    segment: PlannedPath
     kinematics: GantryKinematics
     limits: Sequence[AxisLimits]
     _v_max: FloatArray = field(init=False, repr=False)
@@ -416,11 +423,15 @@ class SegmentPlanner:
     _fastest: ShapePeaks | None = field(init=False, repr=False, default=None)
     _lambda_limits: AxisLimits | None = field(init=False, repr=False, default=None)
     _table_with_steps: FloatArray = field(init=False, repr=False)
+    _table_size: int = field(init=False, repr=False, default=LAMBDA_TABLE_SIZE)
 
     def __post_init__(self) -> None:
         self._v_max, self._a_max, self._j_max = _limit_arrays(self.limits)
+        # A segment may ask for a finer table (blending.LambdaTimedBlend: its corners take a
+        # small share of lam).
+        self._table_size = int(getattr(self.segment, "lambda_table_size", LAMBDA_TABLE_SIZE))
         _, g1, g2, g3 = self.segment.joint_lambda_derivatives(
-            self.kinematics, np.linspace(0.0, 1.0, LAMBDA_TABLE_SIZE)
+            self.kinematics, np.linspace(0.0, 1.0, self._table_size)
         )
         table = np.concatenate([g1, g2, g3], axis=1)
         steps = np.diff(table, axis=0)
@@ -499,8 +510,8 @@ class SegmentPlanner:
         """|joint v|, |a|, |j| at times ``t``: (N, 12), columns v0..v3, a0..a3, j0..j3."""
         lam, lam_dot, lam_ddot = profile.at_time(t)
         lam_dddot = profile.jerk_at(t)
-        position = np.clip(lam, 0.0, 1.0) * (LAMBDA_TABLE_SIZE - 1)
-        row = np.minimum(position.astype(np.intp), LAMBDA_TABLE_SIZE - 2)
+        position = np.clip(lam, 0.0, 1.0) * (self._table_size - 1)
+        row = np.minimum(position.astype(np.intp), self._table_size - 2)
         weight = position - row
         # One gather of [g1 g2 g3 | their steps to the next row], then linear interpolation.
         gathered = self._table_with_steps[row]

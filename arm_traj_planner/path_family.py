@@ -25,7 +25,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .blending import DESIGN_BOUNDS, BlendDesign, BlendedPath, BlendPlanner, LinearLambda
+from .blending import (
+    DESIGN_BOUNDS,
+    BlendDesign,
+    BlendedPath,
+    BlendPlanner,
+    LambdaTimedBlend,
+    LinearLambda,
+)
 from .cartesian import (
     DURATION_MARGIN,
     CartesianSegment,
@@ -139,7 +146,7 @@ class PathMoveFamily:
     """
 
     joint_names: tuple[str, ...]
-    segments: tuple[CartesianSegment | BlendedPath, ...]
+    segments: tuple[CartesianSegment | BlendedPath | LambdaTimedBlend, ...]
     kinematics: GantryKinematics
     axis_limits: tuple[AxisLimits, ...]
     max_duration: float

@@ -23,7 +23,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import config as cfg
-from .blending import BlendedPath, BlendError, check_blend_radii, resolve_blend_radii
+from .blending import (
+    BlendedPath,
+    BlendError,
+    LambdaTimedBlend,
+    check_blend_radii,
+    resolve_blend_radii,
+)
 from .cartesian import (
     POSITION_CHECK_SAMPLES,
     CartesianSegment,
@@ -343,11 +349,6 @@ def resolve_request(request: PlanRequest, config: cfg.PlannerConfig) -> _Resolve
             f"not '{profile}'"
         )
     blend_radii = _blend_radii(request, motion, len(segments))
-    if profile == "shaped" and any(radius > 0.0 for radius in blend_radii):
-        raise InvalidRequest(
-            "profile 'shaped' stops at every waypoint (each segment's lambda(t) is shaped); "
-            "blend_radii must be 0 with it, or use profile 'scurve' for blended corners"
-        )
     return _Resolved(
         motion,
         start,
@@ -596,11 +597,11 @@ def plan(
                 variable_duration=variable_duration,
             )
         elif resolved.profile == "shaped":
-            # No blends with 'shaped' (resolve_request), so every segment is a plain one.
+            # A blended run is shaped as one segment: its lam(t) (a double-S) is shaped,
+            # its design cruises at the ends (blending.LambdaTimedBlend).
             plain = tuple(
-                segment
+                LambdaTimedBlend(segment) if isinstance(segment, BlendedPath) else segment
                 for segment in _cartesian_segments(resolved, config)
-                if isinstance(segment, CartesianSegment)
             )
             family = ShapedPathFamily(
                 joint_names=tuple(config.joint_names),

@@ -217,3 +217,35 @@ def test_optimisers_tune_the_blends():
     tuned = plan(portal_request(0.03, optimizer="rtppso", seed=5))
     assert tuned.fitness <= baseline.fitness
     _assert_within_limits(tuned)
+
+
+# -- the liquid: issue 9's objective and shaping on blended paths ----------------------------
+
+
+def test_residual_objective_tunes_a_blended_path():
+    baseline = plan(
+        portal_request(0.03, max_duration=4.5, optimizer="none", objective="residual_vibration")
+    )
+    tuned = plan(portal_request(0.03, max_duration=4.5, seed=1, objective="residual_vibration"))
+    assert tuned.fitness < baseline.fitness
+    _assert_within_limits(tuned)
+
+
+def test_shaped_blended_path_keeps_the_geometry_and_the_limits():
+    result = plan(portal_request(0.03, max_duration=4.5, seed=1, profile="shaped"))
+    assert result.duration <= 4.5
+    _assert_within_limits(result)
+    _, position, velocity, acceleration, _ = _sampled(result)
+    np.testing.assert_allclose(position[-1], KINEMATICS.pose_to_joints(PORTAL[-1]), atol=1e-12)
+    assert np.abs(velocity[-1]).max() == 0.0 and np.abs(acceleration[-1]).max() == 0.0
+    tool = result.trajectory.tool_pose_at(np.linspace(0, result.duration, 4001))
+    deviation = polyline_deviation(tool[:, :3], PORTAL[:, :3])
+    assert 1e-3 < deviation.max() <= 0.03  # blended, within the radius
+    near = np.min(np.linalg.norm(tool[:, None, :3] - PORTAL[None, 1:3, :3], axis=2), axis=1)
+    assert deviation[near > 0.03 + 1e-9].max() < 1e-12
+
+
+def test_shaped_blended_path_too_short_names_its_shortest_duration():
+    with pytest.raises(Infeasible) as error:
+        plan(portal_request(0.03, max_duration=1.0, profile="shaped"))
+    assert error.value.shortest_duration > 1.0
