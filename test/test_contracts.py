@@ -28,7 +28,7 @@ README = ROOT / "README.md"
 # A constant (int8 NAME=3) and a field with its comment (string motion  # 'joint', ...).
 CONSTANT = re.compile(r"^\s*int\d+\s+([A-Z_][A-Z0-9_]*)\s*=\s*(-?\d+)\s*(#.*)?$")
 FIELD = re.compile(r"^\s*([\w/]+(?:\[\])?)\s+([a-z_][a-z0-9_]*)\s*(?:#\s*(.*))?$")
-QUOTED = re.compile(r"'([^']*)'")
+QUOTED = re.compile(r"'([a-z0-9_]*)'")  # a quoted name (a choice, or '' = parameter)
 
 
 def srv_sections() -> tuple[list[str], list[str]]:
