@@ -156,8 +156,8 @@ def main() -> int:
                 rows.append(
                     (frequency, damping, noise, source, response, f_error, z_error, wall, meets)
                 )
-                if ok and noise == "on" and source == "payload":
-                    identified[(frequency, damping)] = (
+                if ok and noise == "on":
+                    identified[(frequency, damping, source)] = (
                         response.frequency_hz,
                         response.damping_ratio,
                     )
@@ -199,7 +199,7 @@ def main() -> int:
         )
 
     print(
-        "\nplanned for the identified mode (noise on, payload) vs the true one: default move, "
+        "\nplanned for the identified mode (noise on) vs the true one: default move, "
         "residual_vibration, model fitness at one frequency, config/planner.yaml; the residual "
         "measured on a GantrySim with the true mode"
     )
@@ -212,7 +212,7 @@ def main() -> int:
         print(f"  skipped: {error.code.name}: {error.message}")
         return 0
     for profile in profiles:
-        for (frequency, damping), (f_fit, z_fit) in identified.items():
+        for (frequency, damping, source), (f_fit, z_fit) in identified.items():
             true_plan = mode_plan(frequency, damping, profile)
             fit_plan = mode_plan(f_fit, z_fit, profile)
             true_residual = residual_on_sim(true_plan.trajectory, frequency, damping)
@@ -220,7 +220,7 @@ def main() -> int:
             ratio = fit_residual / true_residual
             meets = abs(ratio - 1.0) <= 0.2 or max(fit_residual, true_residual) < SIM_FLOOR_M
             print(
-                f"  {profile:>8} ({frequency} Hz, {damping}) identified ({f_fit:.4f} Hz, "
+                f"  {profile:>8} ({frequency} Hz, {damping}) from {source:>7} ({f_fit:.4f} Hz, "
                 f"{z_fit:.4f}): {1e6 * fit_residual:.3f} um vs the true mode's "
                 f"{1e6 * true_residual:.3f} um, ratio {ratio:.3f} (model: "
                 f"{1e6 * fit_plan.fitness:.3f} vs {1e6 * true_plan.fitness:.3f} um) "
