@@ -420,6 +420,7 @@ UNITS: dict[str, str] = {
     "max_duration": "s",
     "motion": "-",
     "profile": "-",
+    "shaper": "-",
     "optimizer": "-",
     "fitness": "-",
     "objective": "-",
@@ -454,6 +455,8 @@ UNITS: dict[str, str] = {
     "weight_acceleration": "-",
     "weight_jerk": "-",
     "weight_duration": "-",
+    "weight_vibration": "-",
+    "payload_residual_tolerance": "m",
 }
 
 

@@ -55,4 +55,4 @@ def test_goal_lines_are_the_request_lines_comments_and_all():
 
     request = (root / "srv" / "PlanTrajectory.srv").read_text().split("---\n")[0]
     goal = (root / "action" / "OptimizeTrajectory.action").read_text().split("---\n")[0]
-    assert fields(goal) == fields(request)
+    assert fields(goal) == fields(request), "run: python scripts/sync_action.py (then make setup)"

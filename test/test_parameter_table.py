@@ -13,7 +13,9 @@ SCRIPT = runpy.run_path(str(ROOT / "scripts" / "parameter_table.py"))
 
 
 def test_every_parameter_has_a_unit():
-    assert {spec.name for spec in cfg.PARAMETERS} == set(cfg.UNITS)
+    missing = {spec.name for spec in cfg.PARAMETERS} - set(cfg.UNITS)
+    assert not missing, f"add the unit of {sorted(missing)} to config.UNITS ('-' if none)"
+    assert set(cfg.UNITS) <= {spec.name for spec in cfg.PARAMETERS}
 
 
 def test_readme_table_is_the_generated_one():
