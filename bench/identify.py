@@ -1,6 +1,11 @@
 """Slosh-mode identification on the simulated arm, through ROS: the full table of issue 9.
 
-    bash scripts/run.sh python bench/identify.py [--duration 5] [--quick]
+    bash scripts/run.sh python bench/identify.py [--duration 5] [--quick] [--residual-only]
+
+First, the measured residual at the trials' ~60 Hz payload rate: the largest sample against
+the fitted free decay (measurement.residual_vibration), both against the same GantrySim run
+sampled at every physics step, for the default move's baseline and least-peak-acceleration
+plans at 240 Hz and 1 kHz physics (no ROS).
 
 For each sim setting (4 Hz, zeta 0.02) and (2.5 Hz, zeta 0.05), with the sensors exact and with
 noise switched on (payload 0.2 mm, IMU 5e-6 m/s^2 white per sample), it starts a planner and a
@@ -115,6 +120,63 @@ def residual_on_sim(trajectory: Any, frequency: float, damping: float) -> float:
     )
 
 
+def payload_run(trajectory: Any, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """Times (s from the start) and payload displacement (N, 2) at every physics step of
+    ``trajectory`` on the default GantrySim at ``rate_hz``, then 1 s of rest."""
+    with GantrySim(SimConfig(physics_rate_hz=rate_hz)) as sim:
+        start = [float(v) for v in trajectory.at_time(np.array([0.0]))[0][0]]
+        sim.reset(start)
+        for _ in range(round(0.25 * rate_hz)):
+            sim.set_reference(start, [0.0] * 4, [0.0] * 4)
+            sim.step()
+        end = float(trajectory.duration)
+        times = np.arange(1, round((end + 1.0) * rate_hz) + 1) / rate_hz
+        positions, velocities, accelerations = trajectory.at_time(np.minimum(times, end))
+        displacement = []
+        for k, t in enumerate(times):
+            if t < end:
+                sim.set_reference(
+                    positions[k].tolist(), velocities[k].tolist(), accelerations[k].tolist()
+                )
+            else:
+                sim.set_reference(positions[-1].tolist(), [0.0] * 4, [0.0] * 4)
+            displacement.append(sim.step().payload_displacement.copy())
+    return times, np.asarray(displacement)
+
+
+def residual_rate_table() -> None:
+    """The measured residual at the trial's payload rate: the largest sample against the
+    fitted free decay, both against the same run sampled at every physics step."""
+    print(
+        "residual of the default move measured at the trial payload rate (GantrySim, 4 Hz, "
+        "zeta 0.02): largest sample vs fitted free decay, against every physics step"
+    )
+    header = (
+        f"{'plan':>9} {'physics':>8} {'rate':>6} | {'every step':>10} {'largest':>8} "
+        f"{'error':>7} {'fit':>8} {'error':>7} {'fit@step':>8}"
+    )
+    print(header)
+    print("-" * len(header))
+    for optimizer in ("none", "analytic"):
+        result = plan(PlanRequest(start=START, goal=GOAL, optimizer=optimizer), shipped_config())
+        end = result.duration
+        for rate_hz in (240.0, 1000.0):
+            times, displacement = payload_run(result.trajectory, rate_hz)
+            after = times > end
+            every_step = float(np.max(np.linalg.norm(displacement[after], axis=1)))
+            fitted_every_step = residual_vibration(times, displacement, end)
+            every = round(rate_hz / 60.0)  # sim_node: round(rate / trial_payload_rate_hz)
+            sub_t, sub_d = times[every - 1 :: every], displacement[every - 1 :: every]
+            largest = float(np.max(np.linalg.norm(sub_d[sub_t > end], axis=1)))
+            fitted = residual_vibration(sub_t, sub_d, end)
+            print(
+                f"{optimizer:>9} {rate_hz:6.0f}Hz {rate_hz / every:5.1f}Hz | "
+                f"{1e6 * every_step:8.3f}um {1e6 * largest:6.3f}um "
+                f"{100 * (largest / every_step - 1):+6.2f}% {1e6 * fitted:6.3f}um "
+                f"{100 * (fitted / every_step - 1):+6.2f}% {1e6 * fitted_every_step:6.3f}um"
+            )
+
+
 def shipped_config() -> cfg.PlannerConfig:
     """config/planner.yaml, as the node runs it, with model fitness."""
     values = cfg.load_yaml_parameters(cfg.default_config_dir() / "planner.yaml")
@@ -140,7 +202,14 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--duration", type=float, default=5.0, help="s of free decay recorded")
     parser.add_argument("--quick", action="store_true", help="noise on only, payload source")
+    parser.add_argument(
+        "--residual-only", action="store_true", help="only the residual-at-trial-rate table"
+    )
     arguments = parser.parse_args()
+    residual_rate_table()
+    if arguments.residual_only:
+        return 0
+    print()
     noises = ("on",) if arguments.quick else ("off", "on")
     sources = ("payload",) if arguments.quick else ("payload", "imu")
 
@@ -222,7 +291,7 @@ def main() -> int:
             print(
                 f"  {profile:>8} ({frequency} Hz, {damping}) from {source:>7} ({f_fit:.4f} Hz, "
                 f"{z_fit:.4f}): {1e6 * fit_residual:.3f} um vs the true mode's "
-                f"{1e6 * true_residual:.3f} um, ratio {ratio:.3f} (model: "
+                f"{1e6 * true_residual:.3f} um, ratio {ratio:.3f} (each at its own mode, model: "
                 f"{1e6 * fit_plan.fitness:.3f} vs {1e6 * true_plan.fitness:.3f} um) "
                 f"{'met' if meets else 'MISSED'}"
             )
