@@ -49,7 +49,15 @@ from . import config as cfg
 from . import ros_conversions as conv
 from . import ros_graph
 from .payload_identifier import PayloadIdentifier
-from .planner import Infeasible, PlanningError, PlanRequest, Progress, ResultCode, plan
+from .planner import (
+    Infeasible,
+    PlanningError,
+    PlanRequest,
+    Progress,
+    ResultCode,
+    SimulatorUnavailable,
+    plan,
+)
 from .sim_evaluator import DrainedSubscriptions, SimEvaluator
 
 TRAJECTORY_TOPIC = "joint_trajectory_controller/joint_trajectory"
@@ -144,6 +152,8 @@ class PlannerNode(Node):
             callback_group=self._service_group,
         )
         # identify_payload: an excitation move on this node's arm, then a fit of the free decay.
+        # It and the trials of fitness: sim take turns on the arm (_arm_lock).
+        self._arm_lock = threading.Lock()
         self._identifier = PayloadIdentifier(
             self,
             self._trajectory_publisher.publish,
@@ -327,7 +337,7 @@ class PlannerNode(Node):
             result = plan(
                 conv.request_from_msg(request, latest),
                 config,
-                evaluator=self.sim_evaluator,
+                evaluator=self._arm_evaluator,
                 should_stop=should_stop,
                 callback=callback,
                 on_stop=on_stop,
@@ -372,11 +382,26 @@ class PlannerNode(Node):
         with self._state_lock:
             return None if self._latest_positions is None else list(self._latest_positions)
 
+    def _arm_evaluator(
+        self, trajectories: Sequence[Any], should_stop: Callable[[], bool] | None = None
+    ) -> list[Any]:
+        """The sim evaluator, one batch at a time with identify_payload on the arms."""
+        with self._arm_lock:
+            return self.sim_evaluator(trajectories, should_stop=should_stop)
+
     def _on_identify(self, request: Any, response: Any) -> Any:
         config = self._config
         try:
             options = conv.identify_options_from_msg(request, config)
-            outcome = self._identifier.run(options, config, timeout=config.sim_timeout)
+            # A sim plan's batch in flight finishes first (a batch is seconds at most).
+            if not self._arm_lock.acquire(timeout=config.sim_timeout):
+                raise SimulatorUnavailable(
+                    f"the arm stayed busy with a sim plan's trials for {config.sim_timeout} s"
+                )
+            try:
+                outcome = self._identifier.run(options, config, timeout=config.sim_timeout)
+            finally:
+                self._arm_lock.release()
             fit = outcome.identification.fit
             applied, note = False, ""
             if options.apply:

@@ -122,3 +122,28 @@ def test_identify_after_a_sim_plan_wakes_the_arm_the_trials_left_frozen(ros_syst
     response = client.identify(timeout=60.0, duration=2.0)
     assert response.error_code == ResultCode.SUCCESS, response.message
     assert response.frequency_hz == pytest.approx(FREQUENCY_HZ, rel=0.01)
+
+
+def test_identify_and_a_sim_plan_take_turns_on_the_arm(ros_system):
+    import threading
+
+    _, client, _ = ros_system
+    planned = {}
+
+    def sim_plan() -> None:
+        planned["response"] = client.plan(
+            start=[0.1, 0.1, 0.05, 0.0],
+            goal=[0.4, 0.3, 0.15, 1.5708],
+            fitness="sim",
+            seed=2,
+            timeout=300.0,
+        )
+
+    planner = threading.Thread(target=sim_plan)
+    planner.start()
+    time.sleep(0.5)  # the plan's first batches are running
+    response = client.identify(timeout=120.0, duration=2.0)
+    planner.join(timeout=300.0)
+    assert response.error_code == ResultCode.SUCCESS, response.message
+    assert response.frequency_hz == pytest.approx(FREQUENCY_HZ, rel=0.01)
+    assert planned["response"].error_code == ResultCode.SUCCESS, planned["response"].message
