@@ -17,8 +17,14 @@ GOAL = [0.4, 0.3, 0.15, 1.5708]
 
 def test_sim_residual_fitness_improves_on_its_seed(ros_system):
     _, client, _ = ros_system
+    # The S-curve family, whatever config/planner.yaml ships as the default profile.
     baseline = client.plan(
-        start=START, goal=GOAL, fitness="sim", objective="residual_vibration", optimizer="none"
+        start=START,
+        goal=GOAL,
+        profile="scurve",
+        fitness="sim",
+        objective="residual_vibration",
+        optimizer="none",
     )
     assert baseline.error_code == ResultCode.SUCCESS, baseline.message
     # The payload's residual of the baseline is about 3.2 um on the sim: the fitness is that
@@ -27,6 +33,7 @@ def test_sim_residual_fitness_improves_on_its_seed(ros_system):
     optimised = client.plan(
         start=START,
         goal=GOAL,
+        profile="scurve",
         fitness="sim",
         objective="residual_vibration",
         seed=1,
