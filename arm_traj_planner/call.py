@@ -13,6 +13,7 @@ did not answer, rejected the goal or the arm did not reach the goal.
 from __future__ import annotations
 
 import argparse
+import bisect
 import contextlib
 import json
 import math
@@ -27,6 +28,7 @@ import rclpy
 from arm_traj_interfaces.action import OptimizeTrajectory
 from arm_traj_interfaces.srv import PlanTrajectory
 from geometry_msgs.msg import Vector3Stamped
+from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.srv import GetParameters
 from rclpy.action import ActionClient
 from rclpy.node import Node
@@ -98,8 +100,16 @@ def node_parameters(
             default = values[name]
             if isinstance(default, tuple) and len(value.double_array_value):
                 values[name] = tuple(value.double_array_value)
-            elif isinstance(default, float) and value.type == 3:  # PARAMETER_DOUBLE
+            elif isinstance(default, float) and value.type == ParameterType.PARAMETER_DOUBLE:
                 values[name] = value.double_value
+            elif isinstance(default, str) and value.type == ParameterType.PARAMETER_STRING:
+                values[name] = value.string_value
+            elif (
+                isinstance(default, int)
+                and not isinstance(default, bool)
+                and value.type == ParameterType.PARAMETER_INTEGER
+            ):
+                values[name] = value.integer_value
         return values
     finally:
         node.destroy_client(client)
@@ -126,6 +136,7 @@ class RunRecorder:
         self._joint_names = list(joint_names)
         self._lock = threading.Lock()
         self._states: list[tuple[float, list[float]]] = []
+        self._arrivals: list[float] = []  # time.monotonic() each joint state arrived
         self._imu: list[tuple[float, list[float], list[float], list[float]]] = []
         self._payload: list[tuple[float, list[float]]] = []
         qos = QoSProfile(depth=500, reliability=QoSReliabilityPolicy.RELIABLE)
@@ -140,6 +151,7 @@ class RunRecorder:
         if positions is not None:
             with self._lock:
                 self._states.append((conv.time_seconds(message.header.stamp), positions))
+                self._arrivals.append(time.monotonic())
 
     def _on_imu(self, message: Imu) -> None:
         a, w, o = message.linear_acceleration, message.angular_velocity, message.orientation
@@ -171,6 +183,19 @@ class RunRecorder:
         """Stamp (s) of the newest joint state: the sim's clock now, near enough."""
         with self._lock:
             return self._states[-1][0] if self._states else None
+
+    def stamp_after(self, received: float, timeout: float = 2.0) -> float | None:
+        """Stamp (s) of the first joint state received after ``received`` (time.monotonic()):
+        the arm's clock when the plan was sent. Not the newest stamp before it: trials run
+        the sim's clock ahead without publishing, so that one can be seconds behind."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            with self._lock:
+                index = bisect.bisect_left(self._arrivals, received)
+                if index < len(self._states):
+                    return self._states[index][0]
+            time.sleep(0.005)
+        return None
 
     def recording(self, start: float, end: float) -> Recording | None:
         """What arrived with stamps in [start, end], times relative to start; None if the
@@ -513,7 +538,7 @@ def _call_and_report(
         except TimeoutError as error:
             return _fail("TIMEOUT", str(error), CALL_EXIT["unreachable"], as_json)
         cancelled = False
-    started = recorder.latest_stamp() if recorder is not None else None
+    started = recorder.stamp_after(time.monotonic()) if recorder is not None else None
     if message.error_code != int(ResultCode.SUCCESS):
         name = ResultCode(message.error_code).name
         return _fail(name, message.message, CALL_EXIT["refused"], as_json)

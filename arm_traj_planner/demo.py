@@ -41,6 +41,7 @@ from .call import OptimizeCaller, ProgressBar, RunRecorder, node_parameters
 from .client import PlannerClient
 from .kinematics import GantryKinematics
 from .measurement import Recording, measure
+from .payload import PayloadMode, PayloadModel
 from .planner import PlanRequest
 
 GOAL_TOLERANCE = 1e-3  # m / rad: what the servo must reach at rest
@@ -81,6 +82,8 @@ MOVES = (
 )
 
 # (folder, label, request fields over the move's): the baseline first: it is "before".
+# "default" is whatever the node's YAML says (issue 9 makes it liquid-aware); "liquid" asks
+# for the liquid-aware planning explicitly: the shaped profile on the payload model.
 PLAN_VARIANTS: tuple[tuple[str, str, dict[str, Any]], ...] = (
     ("baseline", "baseline", {"optimizer": "none"}),
     (
@@ -88,7 +91,12 @@ PLAN_VARIANTS: tuple[tuple[str, str, dict[str, Any]], ...] = (
         "paper: RTPPSO, min peak |a| (Eq. 27)",
         {"optimizer": "rtppso", "objective": "peak_accel"},
     ),
-    ("default", "default objective, RTPPSO", {"optimizer": "rtppso"}),
+    ("default", "node default, RTPPSO", {"optimizer": "rtppso"}),
+    (
+        "liquid",
+        "liquid: shaped, residual (model)",
+        {"optimizer": "rtppso", "profile": "shaped", "objective": "residual_vibration"},
+    ),
 )
 SIM_VARIANT = (
     "sim",
@@ -125,6 +133,34 @@ def _planned_tool_peaks(response: Any, tool_offset: float) -> tuple[float, float
     return float(np.max(np.linalg.norm(tool, axis=1))), float(np.max(np.linalg.norm(jerk, axis=1)))
 
 
+class SentTrajectory:
+    """The trajectory the arm follows: the points sent, interpolated by JTC's rules (quintic
+    where positions, velocities and accelerations are given: sim_bridge's follower), with the
+    ``duration`` and ``at_time`` the payload model takes."""
+
+    def __init__(self, response: Any) -> None:
+        from sim_bridge.trajectory_follower import TrajectoryFollower, TrajectoryPoints
+
+        _, times, positions, velocities, accelerations = conv.trajectory_from_msg(
+            response.trajectory
+        )
+        count = len(times)
+        points = TrajectoryPoints(
+            np.asarray(times),
+            np.asarray(positions),
+            np.asarray(velocities),
+            np.asarray(accelerations),
+            np.ones(count, dtype=bool),
+            np.ones(count, dtype=bool),
+        )
+        initial = (points.positions[0], np.zeros(4), np.zeros(4))
+        self._follower = TrajectoryFollower(points, 0.0, initial)
+        self.duration = float(times[-1])
+
+    def at_time(self, t: Any) -> tuple[Any, Any, Any]:
+        return self._follower.reference_table(np.asarray(t, dtype=float))
+
+
 def _planned_positions_at(response: Any) -> Any:
     """t -> planned joint positions (N, 4), linear between the points sent."""
     _, times, positions, _, _ = conv.trajectory_from_msg(response.trajectory)
@@ -150,6 +186,22 @@ class Demo:
         self.seed = seed
         self.caller = OptimizeCaller(client.node)
         self.recorder = RunRecorder(client.node, ("joint_x", "joint_y", "joint_z", "joint_q"))
+        payload = node_parameters(
+            client.node,
+            "planner",
+            ["payload_frequency_hz", "payload_damping_ratio", "payload_frequency_band"],
+        )
+        self.payload = PayloadModel(
+            PayloadMode(
+                float(payload["payload_frequency_hz"]),
+                float(payload["payload_damping_ratio"]),
+                float(payload["payload_frequency_band"]),
+            ),
+            float(node_parameters(client.node, "planner", ["tool_offset"])["tool_offset"]),
+        )
+        self.spectra: dict[tuple[str, str], Any] = {}
+        defaults = node_parameters(client.node, "planner", ["profile", "objective"])
+        self.default_label = f"default: {defaults['profile']}, {defaults['objective']}"
         parameters = node_parameters(
             client.node,
             "planner",
@@ -211,7 +263,7 @@ class Demo:
             values = {name: getattr(message, name) for name in message.get_fields_and_field_types()}
             values["execute"] = True
             response = self.client.plan(timeout=PLAN_TIMEOUT_S, **values)
-        started = self.recorder.latest_stamp()
+        started = self.recorder.stamp_after(time.monotonic())
         lap("plan")
         if response.error_code != 0:
             self.failures.append(f"{move.name}/{label}: planning failed: {response.message}")
@@ -228,13 +280,18 @@ class Demo:
             else self.recorder.recording(started, started + response.duration + SETTLE_S)
         )
         acceleration, jerk = _planned_tool_peaks(response, self.tool_offset)
+        sent = SentTrajectory(response)
+        mode = self.payload.mode
+        # What the payload sensor would read after the end at the nominal mode, as measured.
+        planned_residual = self.payload.largest_after(sent, mode.frequency_hz, SETTLE_S)
+        self.spectra[(move.name, label)] = self.payload.spectrum(sent, self.spectrum_grid())
         row = Row(
             move.name,
             label,
             response.duration,
             acceleration,
             jerk,
-            None,
+            planned_residual,
             evaluations=int(response.evaluations),
             planning_time=float(response.planning_time),
         )
@@ -316,6 +373,11 @@ class Demo:
             )
         return written
 
+    def spectrum_grid(self) -> Any:
+        """Slosh frequencies (Hz) the planned residual is drawn against: 0.5 f .. 2 f."""
+        f = self.payload.mode.frequency_hz
+        return np.linspace(0.5 * f, 2.0 * f, 151)
+
     def plot_residuals(self) -> list[Path]:
         """Per move: the payload's displacement of every executed plan against time."""
         written = []
@@ -331,12 +393,21 @@ class Demo:
                 duration = max(duration, row.duration)
             if not series:
                 continue
+            spectra = [
+                (row.label, self.spectra[(move.name, row.label)])
+                for row in self.rows
+                if row.move == move.name and (move.name, row.label) in self.spectra
+            ]
             written.append(
                 plots.plot_residual(
                     self.output / move.name / "residual.png",
                     series,
                     duration,
-                    title=f"{move.name} move: the payload's measured displacement |d|",
+                    frequencies=self.spectrum_grid(),
+                    residuals=spectra,
+                    band=self.payload.mode.band_edges_hz,
+                    title=f"{move.name} move: the payload's displacement, measured on the "
+                    "simulated arm (left), and the residual the payload model predicts (right)",
                 )
             )
         return written
@@ -363,7 +434,7 @@ def table(rows: Sequence[Row]) -> str:
             and row.measured_residual
             and base.measured_residual
         ):
-            ratio = f"  slosh x{row.measured_residual / base.measured_residual:.2f}"
+            ratio = f"  slosh x{row.measured_residual / base.measured_residual:.3g}"
         lines.append(
             f"{row.move:<6}{row.label[:37]:<38}{row.duration:>6.2f}"
             f"{_value(row.planned_acceleration):>10}{_value(row.measured_acceleration):>10}"
@@ -375,7 +446,8 @@ def table(rows: Sequence[Row]) -> str:
         "units: |a| m/s², |j| m/s³: the tool point's peak over X, Y, Z (planned: from the points "
         "sent, jerk by finite difference; measured: IMU, gravity removed, "
         "zero-phase low-pass, as fitness: sim measures); slosh: the payload's largest "
-        "displacement after the move ends, mm; '-' = not available"
+        "displacement after the move ends, mm (planned: the payload model at its nominal "
+        "frequency, on the points sent as JTC interpolates them); '-' = not available"
     )
     return "\n".join(lines)
 
@@ -401,6 +473,7 @@ def run(output: Path = DEFAULT_OUTPUT, seed: int = 1, sim: bool = True) -> int:
             demo = Demo(client, output, seed)
             for move in MOVES:
                 for folder, label, fields in PLAN_VARIANTS:
+                    label = demo.default_label if folder == "default" else label
                     row = demo.run_plan(move, folder, label, fields, use_action=False)
                     _report(row, move, label)
             if sim:

@@ -320,28 +320,44 @@ def plot_residual(
     frequency), ...): a second panel, residual against the slosh mode's frequency, the guarded
     ``band`` (Hz) shaded. Arrays are (N,) sequences or numpy arrays."""
     with_spectrum = len(frequencies) > 0 and len(residuals) > 0
-    figure = _figure(14 if with_spectrum else 10, 5.5)
+    figure = _figure(14 if with_spectrum else 10, 6)
     axes = figure.subplots(1, 2 if with_spectrum else 1)
     left = axes[0] if with_spectrum else axes
+    # One colour per plan in both panels, whichever panel has it.
+    names = list(dict.fromkeys([label for label, _, _ in series] + [r[0] for r in residuals]))
+    color = {name: f"C{index % 10}" for index, name in enumerate(names)}
     for label, t, values in series:
-        left.plot(t, 1e3 * np.asarray(values, dtype=float), label=label, linewidth=1.3)
+        left.plot(
+            t, 1e3 * np.asarray(values, dtype=float), label=label, linewidth=1.3, color=color[label]
+        )
     left.axvline(move_end, color="tab:gray", linestyle="--", label="move ends")
     left.set_xlabel("time (s)")
     left.set_ylabel("payload displacement (mm)")
     left.grid(True, alpha=0.3)
-    left.legend(loc="best")
     left.set_title("payload displacement against time")
     if with_spectrum:
         right = axes[1]
+        floor = 1e-9  # mm: a log axis needs a floor; a residual below it reads as this
         for label, values in residuals:
-            right.plot(frequencies, 1e3 * np.asarray(values, dtype=float), label=label)
+            right.plot(
+                frequencies,
+                np.maximum(1e3 * np.asarray(values, dtype=float), floor),
+                linewidth=1.3,
+                color=color[label],
+                label=None if label in {name for name, _, _ in series} else label,
+            )
         if band is not None:
             right.axvspan(*band, color="tab:green", alpha=0.15, label="guarded band")
+        right.set_yscale("log")
         right.set_xlabel("slosh mode frequency (Hz)")
-        right.set_ylabel("residual amplitude (mm)")
-        right.grid(True, alpha=0.3)
-        right.legend(loc="best")
-        right.set_title("residual against frequency")
+        right.set_ylabel("residual amplitude (mm, log scale)")
+        right.grid(True, which="both", alpha=0.3)
+        right.set_title("residual against the mode's frequency")
+    handles, labels = left.get_legend_handles_labels()
+    if with_spectrum and band is not None:
+        more_handles, more_labels = axes[1].get_legend_handles_labels()
+        handles, labels = handles + more_handles, labels + more_labels
+    figure.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4))
     figure.suptitle(title or "residual slosh")
     return _save(figure, Path(path))
 
