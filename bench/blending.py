@@ -87,10 +87,13 @@ def path_request(poses: FloatArray, radius: float, **fields: Any) -> PlanRequest
     )
 
 
-def shortest_planned(poses: FloatArray, radius: float, config: PlannerConfig) -> float:
+def shortest_planned(
+    poses: FloatArray, radius: float, config: PlannerConfig, **fields: Any
+) -> float:
     """plan()'s shortest duration (its INFEASIBLE answer to a 1 ms budget)."""
+    fields = {key: value for key, value in fields.items() if key != "objective"}
     try:
-        plan(path_request(poses, radius, max_duration=1e-3, optimizer="none"), config)
+        plan(path_request(poses, radius, max_duration=1e-3, optimizer="none", **fields), config)
     except Infeasible as error:
         return float(error.shortest_duration)
     raise AssertionError("a 1 ms budget was feasible")
@@ -220,10 +223,16 @@ def band_slosh(row: Row, frequency: float, band: float) -> tuple[float, float]:
 
 
 def planned_row(
-    label: str, poses: FloatArray, radius: float, budget: float, seed: int, config: PlannerConfig
+    label: str,
+    poses: FloatArray,
+    radius: float,
+    budget: float,
+    seed: int,
+    config: PlannerConfig,
+    **fields: Any,
 ) -> tuple[Row, Any]:
-    shortest = shortest_planned(poses, radius, config)
-    result = plan(path_request(poses, radius, max_duration=budget, seed=seed), config)
+    shortest = shortest_planned(poses, radius, config, **fields)
+    result = plan(path_request(poses, radius, max_duration=budget, seed=seed, **fields), config)
     kinematics = GantryKinematics(config.tool_offset)
     return row_from_trajectory(label, shortest, result.trajectory, kinematics), result
 
@@ -415,7 +424,7 @@ def plot(rows: list[Row], poses: FloatArray, png: Path) -> None:
         "TOPP-RA (no jerk limit)": "tab:purple",
     }
     for row in rows:
-        if row.label.startswith("G2"):
+        if row.label == "G2 blended":
             ax3d.plot(*row.tool[:, :3].T, color=colours["G2 blended"], lw=2, label=row.label)
     ax3d.scatter(*poses[:, :3].T, color="k", s=12)
     ax3d.set_xlabel("x (m)")
@@ -426,7 +435,7 @@ def plot(rows: list[Row], poses: FloatArray, png: Path) -> None:
     # A top view of the corners makes the blends visible at this scale.
     zoom = figure.add_subplot(grid[0, 2])
     for row in rows:
-        if row.label.startswith(("G2", "G1")):
+        if row.label in ("G2 blended", "G1 arc blends"):
             corner = poses[2, :3]
             near = np.linalg.norm(row.tool[:, :3] - corner, axis=1) < 0.06
             zoom.plot(
@@ -469,6 +478,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--toppra-grid", type=int, default=2000)
     parser.add_argument("--png", type=Path, default=None)
     parser.add_argument("--no-sweep", action="store_true")
+    parser.add_argument(
+        "--liquid",
+        action="store_true",
+        help="add issue 9's objective residual_vibration and profile shaped rows",
+    )
+    parser.add_argument("--shaped-budget", type=float, default=4.5)
     arguments = parser.parse_args(argv)
     config = PlannerConfig()
     began = time.perf_counter()
@@ -480,7 +495,43 @@ def main(argv: list[str] | None = None) -> int:
     topp = toppra_row(PORTAL, arguments.radius, arguments.budget, config, arguments.toppra_grid)
     if topp is not None:
         rows.append(topp)
+    if arguments.liquid:
+        rows.append(
+            planned_row(
+                "G2 blended, residual obj.",
+                PORTAL,
+                arguments.radius,
+                arguments.budget,
+                arguments.seed,
+                config,
+                objective="residual_vibration",
+            )[0]
+        )
     report(rows, PORTAL, arguments.budget)
+    if arguments.liquid:
+        shaped_budget = arguments.shaped_budget
+        shaped_rows = [
+            planned_row(label, PORTAL, radius, shaped_budget, arguments.seed, config, **fields)[0]
+            for label, radius, fields in (
+                ("stop-and-go", 0.0, {}),
+                ("stop-and-go, shaped", 0.0, {"profile": "shaped"}),
+                ("G2 blended", arguments.radius, {}),
+                (
+                    "G2 blended, residual obj.",
+                    arguments.radius,
+                    {"objective": "residual_vibration"},
+                ),
+                ("G2 blended, shaped", arguments.radius, {"profile": "shaped"}),
+                (
+                    "G2 blended, shaped+res.",
+                    arguments.radius,
+                    {"profile": "shaped", "objective": "residual_vibration"},
+                ),
+            )
+        ]
+        print(f"\nwith issue 9's liquid-aware planning, at {shaped_budget:g} s (shaped needs more")
+        print("than 3 s here: its shaper adds about 0.5 s per stop-and-go segment / blended run)")
+        report(shaped_rows, PORTAL, shaped_budget)
     print(
         f"G2 blended plan at {arguments.budget:g} s: fitness {result.fitness:.4g} "
         f"({result.objective}), baseline {result.baseline_fitness:.4g}, "
