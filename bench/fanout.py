@@ -177,9 +177,15 @@ def _call(
 
 
 def run_fanout(
-    particles: int = 7, iterations: int = 9, seed: int = 1, log_dir: Path | None = None
+    particles: int = 7,
+    iterations: int = 9,
+    seed: int = 1,
+    log_dir: Path | None = None,
+    rounds: int = 2,
 ) -> dict[str, Any]:
-    """The plan on arm_a alone and on arm_a + arm_b; their figures and the comparison."""
+    """The plan on arm_a alone and on arm_a + arm_b, alternating for ``rounds`` rounds (the
+    machine's load changes by the second); per configuration the best wall time, the mean
+    CPU seconds per plan, and whether every plan gave the same result."""
     from arm_traj_planner.bringup import node_commands
 
     logs = log_dir or Path(tempfile.mkdtemp(prefix="bench_fanout_"))
@@ -192,8 +198,9 @@ def run_fanout(
                 "arm_a": _start(started, hosts, 0, "arm_a", [*sim, "-r", "__ns:=/arm_a"], logs),
                 "arm_b": _start(started, hosts, 1, "arm_b", [*sim, "-r", "__ns:=/arm_b"], logs),
             }
-            runs: dict[str, dict[str, Any]] = {}
-            for label, namespaces in (("one arm", ["arm_a"]), ("two arms", ["arm_a", "arm_b"])):
+            results: dict[str, list[dict[str, Any]]] = {"one arm": [], "two arms": []}
+            configurations = [("one arm", ["arm_a"]), ("two arms", ["arm_a", "arm_b"])]
+            for label, namespaces in configurations * rounds:
                 listed = ", ".join(f"'{namespace}'" for namespace in namespaces)
                 overrides = [
                     f"sim_namespaces:=[{listed}]",
@@ -212,17 +219,30 @@ def run_fanout(
                     r"trials per arm: ([^\n]*)", (logs / f"{log_name}.log").read_text()
                 )
                 result["trials_per_arm"] = spread[-1] if spread else "(not logged)"
-                runs[label] = result
+                results[label].append(result)
     finally:
         hosts.close()
-    one, two = runs["one arm"], runs["two arms"]
+    runs = {}
+    for label, outcomes in results.items():
+        best = min(outcomes, key=lambda outcome: outcome["wall_s"])
+        runs[label] = best | {
+            "walls_s": [wall for outcome in outcomes for wall in outcome["walls_s"]],
+            "cpu_s": {
+                name: sum(outcome["cpu_s"][name] for outcome in outcomes) / len(outcomes)
+                for name in best["cpu_s"]
+            },
+        }
+    everything = results["one arm"] + results["two arms"]
+    first = everything[0]
     return {
         "runs": runs,
-        "gain": one["wall_s"] / two["wall_s"],
-        "same_result": one["fitness"] == two["fitness"]
-        and one["positions"] == two["positions"]
-        and one["repeatable"]
-        and two["repeatable"],
+        "gain": runs["one arm"]["wall_s"] / runs["two arms"]["wall_s"],
+        "same_result": all(
+            outcome["repeatable"]
+            and outcome["fitness"] == first["fitness"]
+            and outcome["positions"] == first["positions"]
+            for outcome in everything
+        ),
         "logs": str(logs),
     }
 

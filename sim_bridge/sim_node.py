@@ -9,9 +9,15 @@ liquid relative to the tool, geometry_msgs/Vector3Stamped, m); serves ``reset``
 plus the simulated time), so they stay consistent however fast the simulation runs; with
 ``publish_clock`` that clock is also published on ``/clock`` for use_sim_time nodes.
 
-Trials (the planner's ``fitness: sim``): a reset with ``trial`` freezes the arm until the next
-trajectory arrives, runs that trajectory unpaced (as fast as the machine allows) until
-``settle_time`` after its end, then freezes again until the next reset or trajectory.
+Trials (the planner's ``fitness: sim``), two ways to the same physics. ``run_trial``
+(arm_traj_interfaces/RunTrial, the planner's default): reset, settle, and the whole trajectory
+as one reference table through GantrySim.run, in the service callback; the reply carries the
+recording (TrialRecord) at the trial sensor rates, so a trial costs two messages; the topics
+carry nothing of it unless asked (``stream``). Or a reset with ``trial``: the arm is frozen
+until the next trajectory arrives, runs it unpaced (as fast as the machine allows) until
+``settle_time`` after its end, streaming its sensors, then freezes again until the next reset
+or trajectory. Stamps are summed in integer ns (``_stamp_ns``), so a trial's stamps relative
+to its start depend on its step count only: trials repeat bit for bit on any arm.
 
 Physics runs in a thread of its own at ``physics_rate_hz``, paced to ``real_time_factor``;
 the ROS callbacks (one SingleThreadedExecutor: they are few) only swap the trajectory being
@@ -19,9 +25,9 @@ followed, under a lock. A frozen arm waits on an Event, so a trial's trajectory 
 simulated as soon as its callback has run, with no polling delay.
 
 Sensor rates are per simulated second: ``*_publish_rate_hz`` when paced, ``trial_*_rate_hz``
-during a trial. Trials run many times faster than real time (about 25x at 240 Hz on a 2-core
-machine, bench/sim.py), so the trial rates are the ones that
-decide how much the planner has to receive; they are kept as low as the measurement allows
+during a trial. Trials run many times faster than real time (50-200x at 240 Hz on a shared
+2-core machine, bench/sim.py), so the trial rates are the ones that decide how much the
+planner has to receive; they are kept as low as the measurement allows
 (IMU >= 100 Hz so the 20 Hz filtered acceleration peaks are right). The sensor messages are
 preallocated and only their changing fields are written; the joint state goes out last in a
 step, so a subscriber that has the step's joint state has also been sent its IMU sample.

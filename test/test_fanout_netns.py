@@ -21,7 +21,7 @@ def test_plan_spreads_over_both_hosts_and_matches_one_arm(tmp_path) -> None:
     reason = fanout.fanout_unavailable()
     if reason is not None:
         pytest.skip(f"network namespaces unavailable: {reason}")
-    outcome = fanout.run_fanout(particles=3, iterations=3, seed=1, log_dir=tmp_path)
+    outcome = fanout.run_fanout(particles=3, iterations=3, seed=1, log_dir=tmp_path, rounds=1)
     spread = outcome["runs"]["two arms"]["trials_per_arm"]
     counts = dict(re.findall(r"(arm_[ab]) (\d+)", spread))
     assert set(counts) == {"arm_a", "arm_b"}, spread
