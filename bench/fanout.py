@@ -163,6 +163,7 @@ def _call(
     argv = [sys.executable, str(Path(__file__).resolve()), "--client", "--seed", str(seed)]
     argv += ["--particles", str(particles), "--iterations", str(iterations)]
     argv += ["--pids", ",".join(f"{name}={pid}" for name, pid in pids.items())]
+    argv += ["--arms", ",".join(name for name in pids if name.startswith("arm_"))]
     done = subprocess.run(
         hosts.command(0, argv),
         capture_output=True,
@@ -247,7 +248,9 @@ def run_fanout(
     }
 
 
-def client_main(particles: int, iterations: int, seed: int, pids: dict[str, int]) -> int:
+def client_main(
+    particles: int, iterations: int, seed: int, pids: dict[str, int], arms: Sequence[str]
+) -> int:
     """--client: wait for the planner and the arms' discovery, then plan REPEATS times with
     the same seed; print JSON: the best wall time, the result, and the CPU seconds per plan
     of each process in ``pids``."""
@@ -258,6 +261,16 @@ def client_main(particles: int, iterations: int, seed: int, pids: dict[str, int]
         if not client.wait_ready(timeout=STEP_TIMEOUT_S, need_sim=False):
             print("planner not found over the veth link", file=sys.stderr)
             return 1
+        # Every arm discovered over the link (else the planner gives a batch to the arms it
+        # has found so far, and the plan runs on fewer arms than it lists).
+        from arm_traj_interfaces.srv import RunTrial
+
+        for arm in arms:
+            if not client.node.create_client(RunTrial, f"/{arm}/run_trial").wait_for_service(
+                timeout_sec=STEP_TIMEOUT_S
+            ):
+                print(f"arm {arm} not found over the veth link", file=sys.stderr)
+                return 1
         fields = {"start": START, "goal": GOAL, "fitness": "sim"}
         deadline = time.monotonic() + STEP_TIMEOUT_S
         ready = ResultCode.SUCCESS
@@ -266,7 +279,7 @@ def client_main(particles: int, iterations: int, seed: int, pids: dict[str, int]
                 print("the arms did not answer the planner", file=sys.stderr)
                 return 1
             time.sleep(0.5)
-        time.sleep(1.0)  # a second for every arm's run_trial to be matched too
+        time.sleep(2.0)  # the planner discovers them about when this client did
         walls, results = [], []
         cpu_before = {name: cpu_seconds(pid) for name, pid in pids.items()}
         for _ in range(REPEATS):
@@ -302,6 +315,7 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--client", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--pids", default="", help=argparse.SUPPRESS)
+    parser.add_argument("--arms", default="", help=argparse.SUPPRESS)
     arguments = parser.parse_args()
     if arguments.client:
         pids = dict(item.split("=") for item in arguments.pids.split(",") if item)
@@ -310,6 +324,7 @@ def main() -> int:
             arguments.iterations,
             arguments.seed,
             {name: int(pid) for name, pid in pids.items()},
+            [arm for arm in arguments.arms.split(",") if arm],
         )
     reason = fanout_unavailable()
     if reason is not None:
