@@ -33,7 +33,9 @@ def tally():
     size = 500
     chunks = [(first, min(CASES, first + size)) for first in range(0, CASES, size)]
     total = fuzz.Tally()
-    with multiprocessing.get_context("fork").Pool(WORKERS) as pool:
+    # spawn, not fork: earlier ROS tests leave DDS threads in this process, and a child forked
+    # while one of them holds a lock deadlocks (seen: make test hung in this fixture).
+    with multiprocessing.get_context("spawn").Pool(WORKERS) as pool:
         for part in pool.imap_unordered(_chunk, chunks):
             total.merge(part)
     return total
