@@ -12,7 +12,8 @@ Real-time factor (RTF) = simulated seconds / wall-clock seconds; best of ``--rep
 
 ``--against REV`` also loads ``sim_bridge/gantry_sim.py`` as it was at git revision REV and
 times its step loop interleaved with today's (same process, same moments of machine load), so
-the speed-up is measured in one run even on a shared machine.
+the speed-up is measured in one run even on a shared machine, and compares every state field
+at every step of the move between the two (same physics: the largest difference printed).
 
 Usage: ``.venv/bin/python bench/sim_core.py [--repeats 5] [--json out.json] [--against REV]``
 """
@@ -30,6 +31,7 @@ import tempfile
 import time
 from collections.abc import Callable
 
+import numpy as np
 import pybullet
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -41,6 +43,20 @@ START = (0.05, 0.05, 0.05, -1.0)
 GOAL = (0.55, 0.5, 0.25, 1.5)
 
 Reference = tuple[list[float], list[float], list[float]]
+STATE_FIELDS = (
+    "positions",
+    "velocities",
+    "efforts",
+    "tool_position_world",
+    "tool_linear_velocity_world",
+    "tool_linear_acceleration_world",
+    "imu_linear_acceleration",
+    "imu_angular_velocity",
+    "imu_orientation_xyzw",
+    "payload_displacement",
+    "payload_velocity",
+    "payload_acceleration",
+)
 
 
 def quintic_references(rate_hz: float) -> list[Reference]:
@@ -164,12 +180,23 @@ def against(revision: str, repeats: int) -> None:
                     sim.set_reference(position, velocity, acceleration)
                     sim.step()
                 best[name] = min(best[name], time.perf_counter() - began)
-        for sim in sims.values():
+        # Same physics: every state field at every step of the move, before against now.
+        recorded = {}
+        for name, sim in sims.items():
+            sim.reset(START)
+            rows = []
+            for position, velocity, acceleration in references:
+                sim.set_reference(position, velocity, acceleration)
+                state = sim.step()
+                rows.append(np.concatenate([getattr(state, field) for field in STATE_FIELDS]))
+            recorded[name] = np.array(rows)
             sim.close()
+        difference = float(np.max(np.abs(recorded["before"] - recorded["now"])))
         steps = len(references)
         print(
             f"{rate_hz:5.0f}Hz: before {steps / best['before']:8.0f} steps/s, now "
-            f"{steps / best['now']:8.0f} steps/s: {best['before'] / best['now']:.2f}x"
+            f"{steps / best['now']:8.0f} steps/s: {best['before'] / best['now']:.2f}x; "
+            f"largest difference of any state field at any step: {difference:.3g}"
         )
 
 
