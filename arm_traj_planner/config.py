@@ -172,7 +172,7 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("motion", "joint", "Default motion.", choices=MOTIONS),
     ParameterSpec(
         "profile",
-        "scurve",
+        "shaped",
         "Default velocity profile ('shaped': a double-S convolved with an input shaper that "
         "cancels the payload's slosh band, see 'shaper').",
         choices=PROFILES,
@@ -190,7 +190,14 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         "optimizer", "rtppso", "Default optimiser of the profile parameters.", choices=OPTIMIZERS
     ),
     ParameterSpec("fitness", "model", "Default fitness source.", choices=FITNESSES),
-    ParameterSpec("objective", "peak_accel_normalized", "Default objective.", choices=OBJECTIVES),
+    ParameterSpec(
+        "objective",
+        "weighted",
+        "Default objective (the shipped default 'weighted' with weight_vibration > 0: least "
+        "peak |a| and jerk with the payload's residual over its band held below "
+        "payload_residual_tolerance; the paper's is 'peak_accel', Eq. 27).",
+        choices=OBJECTIVES,
+    ),
     ParameterSpec(
         "sample_rate_hz",
         100.0,
@@ -373,7 +380,7 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ),
     ParameterSpec(
         "weight_vibration",
-        0.0,
+        0.02,
         "Weight of the payload's residual in 'weighted': w_v log10(1 + residual / "
         "payload_residual_tolerance), the worst residual over the band (fitness model).",
         low=0.0,
@@ -452,6 +459,9 @@ UNITS: dict[str, str] = {
     "identify_source": "-",
     "identify_min_snr": "-",
     "action_max_goals": "-",
+    "shaper": "-",
+    "weight_vibration": "per decade of residual",
+    "payload_residual_tolerance": "m",
     "weight_acceleration": "-",
     "weight_jerk": "-",
     "weight_duration": "-",
@@ -472,10 +482,10 @@ class PlannerConfig:
     max_jerk: tuple[float, ...] = PARAMETER_BY_NAME["max_jerk"].default
     max_duration: float = 3.0
     motion: str = "joint"
-    profile: str = "scurve"
+    profile: str = "shaped"
     optimizer: str = "rtppso"
     fitness: str = "model"
-    objective: str = "peak_accel_normalized"
+    objective: str = "weighted"
     sample_rate_hz: float = 100.0
     tool_offset: float = 0.05
     max_lateral_acceleration: float = 2.0
@@ -508,12 +518,27 @@ class PlannerConfig:
     identify_source: str = "auto"
     identify_min_snr: float = 3.0
     shaper: str = "optimized"
-    weight_vibration: float = 0.0
+    weight_vibration: float = 0.02
     payload_residual_tolerance: float = 1e-8
 
     def values(self) -> dict[str, Any]:
         """The parameter values as a plain mapping (the inverse of :func:`build_config`)."""
         return {spec.name: getattr(self, spec.name) for spec in PARAMETERS}
+
+
+PAPER_SETTINGS: dict[str, Any] = {
+    "profile": "scurve",
+    "objective": "peak_accel_normalized",
+    "weight_vibration": 0.0,
+}
+"""The planner as issue 3 shipped it (the paper's jerk-limited S-curve searched for the least
+normalised peak |a|, no payload term); the paper's tables and their tests ask for these
+explicitly. objective 'peak_accel' is Eq. 27 as printed."""
+
+
+def paper_config(values: Mapping[str, Any] | None = None) -> PlannerConfig:
+    """build_config with PAPER_SETTINGS under ``values``."""
+    return build_config({**PAPER_SETTINGS, **dict(values or {})})
 
 
 def build_config(values: Mapping[str, Any] | None = None) -> PlannerConfig:

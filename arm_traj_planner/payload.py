@@ -261,13 +261,15 @@ def residual_amplitudes(phasors: ComplexArray, damped_omega: FloatArray) -> Floa
     return np.sqrt(0.5 * (norm + square)) / damped_omega
 
 
-DEFAULT_MODEL_RATE_HZ = 200.0
+DEFAULT_MODEL_RATE_HZ = 100.0
 
 
 def model_rate_hz(highest_frequency_hz: float) -> float:
-    """The sampling rate the model uses: at least DEFAULT_MODEL_RATE_HZ and 20 samples per
-    period of the highest frequency (any rate that is fine enough gives the same residual)."""
-    return max(DEFAULT_MODEL_RATE_HZ, 20.0 * highest_frequency_hz)
+    """The sampling rate the model uses: at least DEFAULT_MODEL_RATE_HZ and 10 samples per
+    period of the highest frequency. Any rate that fine gives the same residual (100 Hz,
+    240 Hz and 1 kHz agree within 1 %, test_payload.py): the interpolation is exact for the
+    planner's piecewise polynomials up to the kinks, which move no velocity or position."""
+    return max(DEFAULT_MODEL_RATE_HZ, 10.0 * highest_frequency_hz)
 
 
 @dataclass(frozen=True)

@@ -76,6 +76,7 @@ unshaped): the ZV factors are added until the band is below it."""
 MAX_FACTORS = 10
 RATIO_MARGIN = 0.1  # design ratios may go this far beyond the band's edges
 MIN_BASE_DURATION = 1e-3
+MAX_BATCH_IMPULSES = 32  # beyond, the object path's per-candidate arrays are faster
 BATCH_CHUNK = 8  # candidates per block of the batch path (cache-sized)
 
 
@@ -392,7 +393,12 @@ class ShapedJointFamily:
         """The optimisers' objective. With the payload model (objectives.ModelEvaluator) at a
         fixed duration: the batch path (:meth:`batch_measure`, the whole swarm in array
         operations); otherwise decode each candidate (the object path, the reference)."""
-        if isinstance(evaluator, ModelEvaluator) and not self.variable_duration:
+        impulses = 2**self.design.variables if self.design.kind == "optimized" else 0
+        if (
+            isinstance(evaluator, ModelEvaluator)
+            and not self.variable_duration
+            and impulses <= MAX_BATCH_IMPULSES
+        ):
             return self._batch_fitness(objective, weights, evaluator.model)
         return trajectory_fitness_function(self.decode, self.limits, objective, weights, evaluator)
 
@@ -495,15 +501,23 @@ class ShapedJointFamily:
         points = np.concatenate([np.zeros((n, 1)), points], axis=1)
         mids = 0.5 * (points[:, :-1] + points[:, 1:])
         _, v_pts, a_pts, _ = unit(points)
-        _, _, a_mid, j_mid = unit(mids)
+        _, _, _, j_mid = unit(mids)
         left, right = points[:, :-1], points[:, 1:]
         a_left, a_right = a_pts[:, :-1], a_pts[:, 1:]
         crossing = (a_left * a_right) < 0.0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            roots = np.where(crossing, left + (right - left) * a_left / (a_left - a_right), 0.0)
-        v_roots = np.where(crossing, unit(roots)[1], 0.0)
-        unit_v = np.maximum(np.max(np.abs(v_pts), axis=1), np.max(np.abs(v_roots), axis=1))
-        unit_a = np.maximum(np.max(np.abs(a_pts), axis=1), np.max(np.abs(a_mid), axis=1))
+        unit_v = np.max(np.abs(v_pts), axis=1)
+        rows, pieces = np.nonzero(crossing)
+        if rows.size:
+            # Only the few pieces where a crosses zero: v's extremum inside them.
+            t_left, t_right = left[rows, pieces], right[rows, pieces]
+            al, ar = a_left[rows, pieces], a_right[rows, pieces]
+            roots = (t_left + (t_right - t_left) * al / (al - ar))[:, None]
+            root_table = _UnitTables(table.starts[rows], table.anchors[rows], table.states[rows])
+            root_velocity = _evaluate_tables(root_table, roots - delays[rows][:, None, :])[1]
+            v_roots = np.where(roots[:, 0] >= end[rows], 0.0, root_velocity[:, 0, :] @ amplitudes)
+            np.maximum.at(unit_v, rows, np.abs(v_roots))
+        # a is linear on every piece: its extremes are at the breakpoints.
+        unit_a = np.max(np.abs(a_pts), axis=1)
         unit_j = np.max(np.abs(j_mid), axis=1)
         # An empty jerk ramp is an acceleration step: infinite jerk (DoubleS.peak_jerk).
         step = (table.starts[:, 1] == 0.0) | (table.starts[:, 5] == table.starts[:, 4])

@@ -70,7 +70,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import fmt, print_table
 
 from arm_traj_planner.cartesian import CartesianSegment, PathTrajectory
-from arm_traj_planner.config import PlannerConfig
+from arm_traj_planner.config import PlannerConfig, paper_config
 from arm_traj_planner.kinematics import JOINT_NAMES, GantryKinematics
 from arm_traj_planner.paths import ArcPath, LinePath
 from arm_traj_planner.planner import Infeasible, PlanRequest, plan
@@ -633,7 +633,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     began = time.perf_counter()
-    config = PlannerConfig()
+    config = paper_config()  # issue 4's settings: the scurve lambda(t), least peak |a|
     kinematics = GantryKinematics(config.tool_offset)
     limits = Limits.of(config)
     print(

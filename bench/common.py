@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from arm_traj_planner.config import PlannerConfig, build_config
+from arm_traj_planner.config import PlannerConfig, paper_config
 from arm_traj_planner.families import FitnessFunction, JointMoveFamily, axis_limits_from
 from arm_traj_planner.objectives import Weights
 from arm_traj_planner.optimizers import PSO
@@ -51,8 +51,9 @@ OUR_OPTIMIZERS = ("rtppso", "rtppso_literal", "pso", "ga")
 def bench_config(
     budget: tuple[int, int] = PAPER_BUDGET, *, seeded: bool = True, **overrides: Any
 ) -> PlannerConfig:
-    """The default PlannerConfig with a budget; ``seeded=False`` turns off both swarm seeds
-    (closed form and baseline), so an optimiser starts from random candidates only."""
+    """Issue 3's PlannerConfig (config.PAPER_SETTINGS: the paper's S-curve, least normalised
+    peak |a|) with a budget; ``seeded=False`` turns off both swarm seeds (closed form and
+    baseline), so an optimiser starts from random candidates only."""
     values: dict[str, Any] = {
         "optimizer_particles": budget[0],
         "optimizer_iterations": budget[1],
@@ -60,7 +61,7 @@ def bench_config(
         "optimizer_seed_baseline": seeded,
     }
     values.update(overrides)
-    return build_config(values)
+    return paper_config(values)
 
 
 def default_request(**fields: Any) -> PlanRequest:

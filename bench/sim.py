@@ -64,7 +64,7 @@ LOGS = Path(tempfile.mkdtemp(prefix="bench_sim_"))
 
 def default_trajectory() -> Any:
     return plan(
-        PlanRequest(start=START, goal=GOAL, optimizer="none"), cfg.PlannerConfig()
+        PlanRequest(start=START, goal=GOAL, optimizer="none"), cfg.paper_config()
     ).trajectory
 
 

@@ -309,7 +309,7 @@ def path_moves(config: cfg.PlannerConfig) -> None:
 def batch_rate(config: cfg.PlannerConfig) -> None:
     """Candidate evaluations per second of the default plan's fitness (batch path), with the
     time of one closed-form S-curve batch of the same size as the same-run reference."""
-    from arm_traj_planner.families import JointMoveFamily, axis_limits_from
+    from arm_traj_planner.families import axis_limits_from
     from arm_traj_planner.objectives import Weights, model_evaluator
     from arm_traj_planner.payload import PayloadModel as Model
     from arm_traj_planner.shaped_family import ShapedJointFamily, ShaperDesign
@@ -336,17 +336,17 @@ def batch_rate(config: cfg.PlannerConfig) -> None:
     began = time.perf_counter()
     fitness(candidates)
     elapsed = time.perf_counter() - began
-    scurve = JointMoveFamily(JOINTS, np.array(START), np.array(GOAL), limits, "scurve", DURATION)
-    reference_fitness = scurve.fitness_function("peak_accel_normalized")
-    plain = rng.uniform(scurve.bounds[:, 0], scurve.bounds[:, 1], size=(700, scurve.dimension))
+    reference_fitness = family.reference_fitness_function(
+        "weighted", weights, model_evaluator(Model(mode, config.tool_offset))
+    )
     began = time.perf_counter()
-    reference_fitness(plain)
-    reference = time.perf_counter() - began
+    reference_fitness(candidates[:200])
+    reference = (time.perf_counter() - began) / 200 * 700
     print(
-        f"\n## Fitness evaluations (loaded machine): shaped optimized, 4 Hz +-10 %, 3 s move: "
-        f"{700 / elapsed:.0f} candidates/s ({elapsed * 1e3:.0f} ms for 700); same-run reference, "
-        f"the closed-form S-curve peaks batch: {700 / reference:.0f} candidates/s "
-        f"(ratio {reference / elapsed:.3g})"
+        f"\n## Fitness evaluations (loaded machine): shaped optimized, 4 Hz +-10 %, 3 s move, "
+        f"batch path: {700 / elapsed:.0f} candidates/s ({elapsed * 1e3:.0f} ms for 700); "
+        f"same-run reference, the object path (decode + model per candidate): "
+        f"{700 / reference:.0f} candidates/s; batch / object {reference / elapsed:.2f}x"
     )
 
 
@@ -371,9 +371,10 @@ def spectrum_png(path: str, plans: dict[str, Any], config: cfg.PlannerConfig) ->
     axes.set_title(
         "Default joint move, T = 3 s: residual slosh vs mode frequency (plans for 4 Hz +-10 %)"
     )
-    axes.set_ylim(1e-7, 1e4)
+    axes.set_ylim(1e-3, 3e4)
+    axes.set_xlim(0.5, 10.0)
     axes.grid(True, which="both", alpha=0.3)
-    axes.legend(fontsize=7, ncol=3, loc="lower left")
+    axes.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
     figure.tight_layout()
     figure.savefig(path, dpi=110)
     print(f"\nPNG: {path}")

@@ -11,10 +11,15 @@
     max_jerk: [20.0, 20.0, 20.0, 100.0]
     max_duration: 3.0            # s: the time budget of a request that gives 0 (paper: 3 s)
     motion: joint
-    profile: scurve
+    # The liquid-aware default (issue 9): the S-curve convolved with a band shaper for the
+    # payload mode below, tuned by RTPPSO for least peak |a| and jerk with the residual held
+    # below payload_residual_tolerance. The paper's planner by name: profile scurve,
+    # objective peak_accel (Eq. 27) or peak_accel_normalized, weight_vibration 0.
+    profile: shaped
+    shaper: optimized            # zv zvd zvdd ei ei2 ei3 auto optimized
     optimizer: rtppso
     fitness: model
-    objective: peak_accel_normalized
+    objective: weighted
     sample_rate_hz: 100.0
     tool_offset: 0.05            # m from the Q axis to the tool point
     max_lateral_acceleration: 2.0  # m/s^2 of the tool in blended corners (liquid tilt ~ a/g)
@@ -36,6 +41,8 @@
     identify_duration: 5.0       # s of free decay recorded
     identify_source: auto        # payload/displacement, else imu/data (real arms: only the IMU)
     identify_min_snr: 3.0        # fitted oscillation RMS / residual RMS needed (noise alone: <= 0.3)
+    weight_vibration: 0.02             # per decade of residual above the tolerance
+    payload_residual_tolerance: 1.0e-8 # m: below this the residual is not traded for |a|
     weight_acceleration: 1.0
     weight_jerk: 0.1
     weight_duration: 0.0

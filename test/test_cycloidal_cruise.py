@@ -27,7 +27,7 @@ from arm_traj_planner.profiles import (
 )
 
 BOUND_SLACK = 0.01  # the criterion: within 1 % of the closed form
-BASE = cfg.PlannerConfig()
+BASE = cfg.paper_config()
 
 
 def closed_form(distance: float, duration: float, limits: AxisLimits) -> tuple[float, float]:
@@ -107,7 +107,7 @@ def test_analytic_optimizer_answers_a_move_that_must_cruise() -> None:
 
 
 def _scaled_config(scales: list[float], separable: bool, objective: str) -> cfg.PlannerConfig:
-    return cfg.build_config(
+    return cfg.paper_config(
         {
             **BASE.values(),
             "max_velocity": tuple(v * scales[0] for v in BASE.max_velocity),

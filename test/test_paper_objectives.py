@@ -16,7 +16,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from arm_traj_planner.config import PlannerConfig, build_config
+from arm_traj_planner.config import PlannerConfig, paper_config
 from arm_traj_planner.families import JointMoveFamily, axis_limits_from
 from arm_traj_planner.objectives import Weights
 from arm_traj_planner.planner import PlanRequest, plan
@@ -30,7 +30,7 @@ from arm_traj_planner.profiles import (
 START = np.array([0.1, 0.1, 0.05, 0.0])
 GOAL = np.array([0.4, 0.3, 0.15, 1.5708])
 DURATION = 3.0
-CONFIG = PlannerConfig()
+CONFIG = paper_config()  # issue 3's settings: scurve, least normalised peak |a|
 A_MAX = np.array(CONFIG.max_acceleration)
 LIMITS = axis_limits_from(CONFIG.max_velocity, CONFIG.max_acceleration, CONFIG.max_jerk)
 OPTIMIZERS = ("rtppso", "rtppso_literal", "pso", "ga")
@@ -38,7 +38,7 @@ RELATIVE_SLACK = 1e-9  # the planner's own round-off tolerance on limits
 
 
 def unseeded(particles: int, iterations: int) -> PlannerConfig:
-    return build_config(
+    return paper_config(
         {
             "optimizer_particles": particles,
             "optimizer_iterations": iterations,

@@ -186,10 +186,15 @@ def test_tool_point_model_matches_an_independent_integration_and_every_rate(prof
     """The default joint move with Q turning pi/2 (the tool offset's rotation terms count):
     the closed form at 100 Hz, 240 Hz and 1 kHz within 1 % of each other and of RK4 at 10 kHz
     on the exact tool acceleration, at 4 Hz and at the band's edge."""
-    result = plan(
-        PlanRequest(start=START, goal=GOAL, profile=profile, optimizer="analytic", shaper="auto"),
-        cfg.PlannerConfig(),
+    request = PlanRequest(
+        start=START,
+        goal=GOAL,
+        profile=profile,
+        optimizer="analytic",
+        shaper="auto",
+        objective="peak_accel_normalized",
     )
+    result = plan(request, cfg.PlannerConfig())
     model = PayloadModel(PayloadMode(F, ZETA, 0.1), tool_offset=0.05)
     for frequency in (3.6, 4.0):
         values = [model.spectrum(result.trajectory, [frequency], r)[0] for r in (100, 240, 1000)]

@@ -11,7 +11,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from arm_traj_planner.config import PlannerConfig
+from arm_traj_planner.config import paper_config
 from arm_traj_planner.objectives import model_measurement
 from arm_traj_planner.planner import Cancelled, PlanRequest, Progress, plan
 
@@ -19,7 +19,7 @@ START = (0.1, 0.1, 0.05, 0.0)
 GOAL = (0.4, 0.3, 0.15, 1.5708)
 # The whole box (no search around the best seed), so every measured candidate is the swarm's.
 CONFIG = replace(
-    PlannerConfig(), optimizer_particles=5, optimizer_iterations=6, sim_search_radius=1.0
+    paper_config(), optimizer_particles=5, optimizer_iterations=6, sim_search_radius=1.0
 )
 
 

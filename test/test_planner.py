@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from arm_traj_planner.config import PlannerConfig, build_config
+from arm_traj_planner.config import paper_config
 from arm_traj_planner.planner import (
     Infeasible,
     InvalidRequest,
@@ -28,7 +28,7 @@ from arm_traj_planner.profiles import least_peak_acceleration_with_jerk_limit
 ROOT = Path(__file__).resolve().parent.parent
 START = (0.1, 0.1, 0.05, 0.0)
 GOAL = (0.4, 0.3, 0.15, 1.5708)
-CONFIG = PlannerConfig()
+CONFIG = paper_config()  # issue 3's settings: scurve, least normalised peak |a|
 V_MAX = np.array(CONFIG.max_velocity)
 A_MAX = np.array(CONFIG.max_acceleration)
 J_MAX = np.array(CONFIG.max_jerk)
@@ -74,7 +74,7 @@ def test_default_move_is_synchronised_exact_and_within_limits(profile, optimizer
 
 
 def test_sample_rate_is_configurable_and_the_end_point_exact():
-    config = build_config({"sample_rate_hz": 7.0})
+    config = paper_config({"sample_rate_hz": 7.0})
     result = plan(PlanRequest(start=START, goal=GOAL, optimizer="none"), config)
     # 3 s at 7 Hz: 0, 1/7, ..., 20/7 (21 samples) and the exact end, 3 s.
     assert len(result.samples.time) == 22
@@ -104,7 +104,7 @@ def test_baseline_is_the_one_third_rule_and_optimiser_beats_it():
 
 
 def test_same_seed_same_plan_different_seed_may_differ():
-    config = build_config({"optimizer_seed_closed_form": False, "optimizer_seed_baseline": False})
+    config = paper_config({"optimizer_seed_closed_form": False, "optimizer_seed_baseline": False})
     request = PlanRequest(start=START, goal=GOAL, optimizer="rtppso", seed=11)
     first, second = plan(request, config), plan(request, config)
     np.testing.assert_array_equal(first.parameters, second.parameters)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from arm_traj_planner.config import PlannerConfig
+from arm_traj_planner.config import paper_config
 from arm_traj_planner.kinematics import GantryKinematics
 from arm_traj_planner.planner import (
     Infeasible,
@@ -19,7 +19,7 @@ from arm_traj_planner.planner import (
     plan,
 )
 
-CONFIG = PlannerConfig()
+CONFIG = paper_config()  # issue 4's settings: scurve lambda(t), least peak |a|
 KINEMATICS = GantryKinematics(CONFIG.tool_offset)
 V_MAX = np.array(CONFIG.max_velocity)
 A_MAX = np.array(CONFIG.max_acceleration)

@@ -81,7 +81,7 @@ def test_on_the_simulated_arm_the_trial_rate_no_longer_matters():
     from sim_bridge.gantry_sim import GantrySim, SimConfig
 
     start, goal = (0.1, 0.1, 0.05, 0.0), (0.4, 0.3, 0.15, 1.5708)
-    result = plan(PlanRequest(start=start, goal=goal, optimizer="analytic"), cfg.PlannerConfig())
+    result = plan(PlanRequest(start=start, goal=goal, optimizer="analytic"), cfg.paper_config())
     rate = 240.0
     sim = GantrySim(SimConfig(physics_rate_hz=rate))
     sim.reset(start)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from arm_traj_planner.config import build_config
+from arm_traj_planner.config import paper_config
 from arm_traj_planner.families import JointMoveFamily, axis_limits_from
 from arm_traj_planner.objectives import combine_axis_terms, penalized
 from arm_traj_planner.optimizers import OptimizerError, minimize, minimize_separable
@@ -62,7 +62,7 @@ def test_separable_minimize_is_deterministic_and_checks_its_blocks():
 
 
 def test_combined_axis_terms_equal_the_whole_candidates_fitness():
-    config = build_config({})
+    config = paper_config({})
     family = JointMoveFamily(
         joint_names=config.joint_names,
         start=np.array(START),
@@ -84,7 +84,7 @@ def test_combined_axis_terms_equal_the_whole_candidates_fitness():
 
 @pytest.mark.parametrize("optimizer", ["rtppso", "pso"])
 def test_separable_cycloidal_reaches_8d_over_t2_on_every_axis(optimizer):
-    config = build_config(
+    config = paper_config(
         {
             "optimizer_particles": 30,
             "optimizer_iterations": 50,
@@ -113,6 +113,6 @@ def test_separable_cycloidal_reaches_8d_over_t2_on_every_axis(optimizer):
 
 
 def test_joint_search_is_still_available_as_in_the_paper():
-    config = build_config({"optimizer_separable": False})
+    config = paper_config({"optimizer_separable": False})
     result = plan(PlanRequest(start=START, goal=GOAL, optimizer="rtppso", seed=1), config)
     assert result.evaluations == 63
