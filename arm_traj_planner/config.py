@@ -459,14 +459,11 @@ UNITS: dict[str, str] = {
     "identify_source": "-",
     "identify_min_snr": "-",
     "action_max_goals": "-",
-    "shaper": "-",
     "weight_vibration": "per decade of residual",
     "payload_residual_tolerance": "m",
     "weight_acceleration": "-",
     "weight_jerk": "-",
     "weight_duration": "-",
-    "weight_vibration": "-",
-    "payload_residual_tolerance": "m",
 }
 
 
