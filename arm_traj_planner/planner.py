@@ -15,7 +15,7 @@ import inspect
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from enum import IntEnum
 from typing import Any
 
@@ -540,6 +540,67 @@ def _refuse_limit_breaking(trajectory: Any, family: Family) -> None:
         )
 
 
+def _build_family(
+    resolved: _Resolved,
+    config: cfg.PlannerConfig,
+    axis_limits: tuple[Any, ...],
+    variable_duration: bool,
+) -> Family:
+    """The decision space of the resolved request; raises InfeasibleError (too short)."""
+    family: Family
+    design = ShaperDesign(resolved.shaper, resolved.payload)
+    if resolved.motion == "joint":
+        check_positions("start", resolved.start, config)
+        check_positions("goal", resolved.goal, config)
+    if resolved.motion == "joint" and resolved.profile == "shaped":
+        family = ShapedJointFamily(
+            joint_names=tuple(config.joint_names),
+            start=resolved.start,
+            goal=resolved.goal,
+            axis_limits=axis_limits,
+            max_duration=resolved.max_duration,
+            design=design,
+            variable_duration=variable_duration,
+        )
+    elif resolved.motion == "joint":
+        family = JointMoveFamily(
+            joint_names=tuple(config.joint_names),
+            start=resolved.start,
+            goal=resolved.goal,
+            axis_limits=axis_limits,
+            profile=resolved.profile,
+            max_duration=resolved.max_duration,
+            variable_duration=variable_duration,
+        )
+    elif resolved.profile == "shaped":
+        # A blended run is shaped as one segment: its lam(t) (a double-S) is shaped,
+        # its design cruises at the ends (blending.LambdaTimedBlend).
+        plain = tuple(
+            LambdaTimedBlend(segment) if isinstance(segment, BlendedPath) else segment
+            for segment in _cartesian_segments(resolved, config)
+        )
+        family = ShapedPathFamily(
+            joint_names=tuple(config.joint_names),
+            segments=plain,
+            kinematics=GantryKinematics(config.tool_offset),
+            axis_limits=axis_limits,
+            max_duration=resolved.max_duration,
+            design=design,
+            variable_duration=variable_duration,
+        )
+    else:
+        family = PathMoveFamily(
+            joint_names=tuple(config.joint_names),
+            segments=_cartesian_segments(resolved, config),
+            kinematics=GantryKinematics(config.tool_offset),
+            axis_limits=axis_limits,
+            max_duration=resolved.max_duration,
+            variable_duration=variable_duration,
+            max_lateral_acceleration=config.max_lateral_acceleration,
+        )
+    return family
+
+
 def plan(
     request: PlanRequest,
     config: cfg.PlannerConfig | None = None,
@@ -570,60 +631,23 @@ def plan(
         resolved.objective == "weighted" and config.weight_duration > 0.0
     )
     axis_limits = axis_limits_from(config.max_velocity, config.max_acceleration, config.max_jerk)
-    family: Family
-    design = ShaperDesign(resolved.shaper, resolved.payload)
+    fallback_note = ""
     try:
-        if resolved.motion == "joint":
-            check_positions("start", resolved.start, config)
-            check_positions("goal", resolved.goal, config)
-        if resolved.motion == "joint" and resolved.profile == "shaped":
-            family = ShapedJointFamily(
-                joint_names=tuple(config.joint_names),
-                start=resolved.start,
-                goal=resolved.goal,
-                axis_limits=axis_limits,
-                max_duration=resolved.max_duration,
-                design=design,
-                variable_duration=variable_duration,
-            )
-        elif resolved.motion == "joint":
-            family = JointMoveFamily(
-                joint_names=tuple(config.joint_names),
-                start=resolved.start,
-                goal=resolved.goal,
-                axis_limits=axis_limits,
-                profile=resolved.profile,
-                max_duration=resolved.max_duration,
-                variable_duration=variable_duration,
-            )
-        elif resolved.profile == "shaped":
-            # A blended run is shaped as one segment: its lam(t) (a double-S) is shaped,
-            # its design cruises at the ends (blending.LambdaTimedBlend).
-            plain = tuple(
-                LambdaTimedBlend(segment) if isinstance(segment, BlendedPath) else segment
-                for segment in _cartesian_segments(resolved, config)
-            )
-            family = ShapedPathFamily(
-                joint_names=tuple(config.joint_names),
-                segments=plain,
-                kinematics=GantryKinematics(config.tool_offset),
-                axis_limits=axis_limits,
-                max_duration=resolved.max_duration,
-                design=design,
-                variable_duration=variable_duration,
-            )
-        else:
-            family = PathMoveFamily(
-                joint_names=tuple(config.joint_names),
-                segments=_cartesian_segments(resolved, config),
-                kinematics=GantryKinematics(config.tool_offset),
-                axis_limits=axis_limits,
-                max_duration=resolved.max_duration,
-                variable_duration=variable_duration,
-                max_lateral_acceleration=config.max_lateral_acceleration,
-            )
+        family = _build_family(resolved, config, axis_limits, variable_duration)
     except InfeasibleError as error:
-        raise Infeasible(str(error), error.shortest_duration) from None
+        if not (resolved.profile == "shaped" and not request.profile):
+            raise Infeasible(str(error), error.shortest_duration) from None
+        # The shipped default 'shaped' where it fits: a move whose budget cannot hold the
+        # shaper as well is planned as the plain S-curve (as before the liquid default),
+        # and the result says so; naming profile 'shaped' keeps the INFEASIBLE answer.
+        resolved = replace(resolved, profile="scurve")
+        try:
+            family = _build_family(resolved, config, axis_limits, variable_duration)
+        except InfeasibleError as plain_error:
+            raise Infeasible(str(plain_error), plain_error.shortest_duration) from None
+        fallback_note = (
+            f"planned as profile 'scurve': {error} (the default profile 'shaped' did not fit)"
+        )
 
     weights = Weights(
         config.weight_acceleration,
@@ -712,7 +736,7 @@ def plan(
         objective=resolved.objective,
         fitness_source=resolved.fitness,
         parameters=best_x,
-        message=message,
+        message="; ".join(text for text in (fallback_note, message) if text),
         cancelled=cancelled,
     )
 

@@ -261,3 +261,16 @@ def test_batch_path_equals_the_object_path(kind: str, band: float) -> None:
         reference = family.reference_fitness_function(objective, weights, evaluator)(candidates)
         np.testing.assert_allclose(batch, reference, rtol=1e-8)
         assert np.any(batch < 1e9) and np.any(batch >= 1e9)
+
+
+def test_default_shaped_falls_back_to_the_s_curve_where_the_shaper_does_not_fit() -> None:
+    """1.2 s holds the S-curve of the default move but not it plus the band shaper: with the
+    profile left to the default the plan is the plain S-curve and says why; naming 'shaped'
+    is INFEASIBLE with the shaped move's shortest duration."""
+    from arm_traj_planner.planner import Infeasible
+
+    result = plan(PlanRequest(start=START, goal=GOAL, max_duration=1.2, seed=1), CONFIG)
+    assert result.profile == "scurve" and "did not fit" in result.message
+    with pytest.raises(Infeasible) as error:
+        plan(PlanRequest(start=START, goal=GOAL, max_duration=1.2, profile="shaped"), CONFIG)
+    assert error.value.shortest_duration > 1.2
