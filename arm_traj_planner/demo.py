@@ -85,11 +85,12 @@ MOVES = (
 # "default" is whatever the node's YAML says (issue 9 makes it liquid-aware); "liquid" asks
 # for the liquid-aware planning explicitly: the shaped profile on the payload model.
 PLAN_VARIANTS: tuple[tuple[str, str, dict[str, Any]], ...] = (
-    ("baseline", "baseline", {"optimizer": "none"}),
+    # The paper's S-curve named: the shipped default profile is 'shaped' (issue 9).
+    ("baseline", "baseline", {"optimizer": "none", "profile": "scurve"}),
     (
         "paper",
         "paper: RTPPSO, min peak |a| (Eq. 27)",
-        {"optimizer": "rtppso", "objective": "peak_accel"},
+        {"optimizer": "rtppso", "objective": "peak_accel", "profile": "scurve"},
     ),
     ("default", "node default, RTPPSO", {"optimizer": "rtppso"}),
     (
