@@ -358,14 +358,22 @@ def spectrum_png(path: str, plans: dict[str, Any], config: cfg.PlannerConfig) ->
 
     model = PayloadModel(PayloadMode(4.0, ZETA, 0.1), config.tool_offset)
     frequencies = np.linspace(0.5, 10.0, 951)
-    figure, axes = plt.subplots(figsize=(11, 6.5))
+    figure, axes = plt.subplots(figsize=(13, 6.5))
     styles = ["-", "--", "-.", ":"]
+    colours = plt.get_cmap("tab20")(np.linspace(0.0, 1.0, 20))
     for index, (name, trajectory) in enumerate(plans.items()):
         values = np.maximum(model.spectrum(trajectory, frequencies, 400.0), 1e-13)
-        width = 2.4 if name == "shaped optimized" else 1.2
-        axes.semilogy(frequencies, values * 1e6, styles[index % 4], linewidth=width, label=name)
-    axes.axvspan(3.6, 4.4, color="0.85", zorder=0, label="4 Hz +-10 %")
-    axes.axvspan(4.9, 9.1, color="0.93", zorder=0, label="7 Hz +-30 %")
+        default = name == "shaped optimized"
+        axes.semilogy(
+            frequencies,
+            values * 1e6,
+            "-" if default else styles[index % 4],
+            color="black" if default else colours[index % 20],
+            linewidth=3.0 if default else 1.2,
+            label=name + (" (the default)" if default else ""),
+            zorder=3 if default else 2,
+        )
+    axes.axvspan(3.6, 4.4, color="0.85", zorder=0, label="the band, 4 Hz +-10 %")
     axes.set_xlabel("payload mode frequency (Hz), zeta 0.02")
     axes.set_ylabel("residual amplitude after the move (um)")
     axes.set_title(
@@ -376,8 +384,45 @@ def spectrum_png(path: str, plans: dict[str, Any], config: cfg.PlannerConfig) ->
     axes.grid(True, which="both", alpha=0.3)
     axes.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
     figure.tight_layout()
-    figure.savefig(path, dpi=110)
+    figure.savefig(path, dpi=85)
     print(f"\nPNG: {path}")
+
+
+def shaper_ratios() -> None:
+    """The shapers alone (no base profile): worst residual ratio over the band for a zeta 0.02
+    mode, designed for the liquid's 0.02 and for Klipper's DEFAULT_DAMPING_RATIO 0.1."""
+    from arm_traj_planner.shaped_family import band_design
+    from arm_traj_planner.shapers import named_shaper, zv_product
+
+    print(
+        "\n## Shapers alone: worst residual ratio (shaped / unshaped) over the band, mode zeta 0.02"
+    )
+    print(
+        "| shaper | impulses | length at 4 Hz (s) | 4 Hz +-10 %, designed zeta 0.02 | "
+        "designed zeta 0.1 (Klipper's default) | 4 Hz +-20 % | 7 Hz +-30 % |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    for name in ("zv", "zvd", "zvdd", "ei", "ei2", "ei3", "auto"):
+        row = []
+        for frequency, band, design_zeta in (
+            (4.0, 0.1, ZETA),
+            (4.0, 0.1, 0.1),
+            (4.0, 0.2, ZETA),
+            (7.0, 0.3, ZETA),
+        ):
+            mode = PayloadMode(frequency, design_zeta, band)
+            if name == "auto":
+                shaper = zv_product([frequency * r for r in band_design(mode)], design_zeta)
+            else:
+                shaper = named_shaper(name, frequency, design_zeta)
+            grid = np.linspace(frequency * (1 - band), frequency * (1 + band), 201)
+            row.append((shaper, float(np.max(shaper.ratio(grid, ZETA)))))
+        first = row[0][0]
+        print(
+            f"| {name} | {len(first.times)} | {first.length:.3f} | "
+            + " | ".join(f"{ratio:.3g}" for _, ratio in row)
+            + " |"
+        )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -396,6 +441,7 @@ def main(argv: list[str] | None = None) -> int:
             if not first_plans:
                 first_plans = plans
         path_moves(config)
+        shaper_ratios()
         batch_rate(config)
         spectrum_png(arguments.png, first_plans, config)
     if arguments.sim:
