@@ -76,7 +76,7 @@ from numpy.typing import NDArray
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from arm_traj_planner.config import PlannerConfig, build_config
+from arm_traj_planner.config import PlannerConfig, build_config, paper_config
 from arm_traj_planner.families import ANALYTIC_OBJECTIVES
 from arm_traj_planner.kinematics import GantryKinematics
 from arm_traj_planner.planner import (
@@ -175,8 +175,10 @@ class Outcome:
 
 
 def _configs() -> dict[tuple[int, int, bool], PlannerConfig]:
+    # Issue 3's settings (config.PAPER_SETTINGS): the fuzz's mix of profiles and objectives is
+    # drawn over the paper's families; the liquid default 'shaped' is tested in test_shapers.py.
     return {
-        budget: build_config(
+        budget: paper_config(
             {
                 "optimizer_particles": budget[0],
                 "optimizer_iterations": budget[1],
@@ -200,7 +202,7 @@ LATERAL_CONFIGS = {
     if lateral > 0.0
 }
 BLEND_MIX: dict[str, float] = {"blended": 1.0}
-BASE = PlannerConfig()
+BASE = paper_config()
 LOW = np.array(BASE.position_min)
 HIGH = np.array(BASE.position_max)
 KINEMATICS = GantryKinematics(BASE.tool_offset)

@@ -274,3 +274,40 @@ def test_default_shaped_falls_back_to_the_s_curve_where_the_shaper_does_not_fit(
     with pytest.raises(Infeasible) as error:
         plan(PlanRequest(start=START, goal=GOAL, max_duration=1.2, profile="shaped"), CONFIG)
     assert error.value.shortest_duration > 1.2
+
+
+def test_random_default_moves_keep_every_limit_and_end_exactly() -> None:
+    """The shipped default (shaped, optimized, weighted) on 16 random joint moves and 4 lines
+    in random budgets: every limit at 1 kHz, the budget, the goal exactly (or INFEASIBLE)."""
+    from arm_traj_planner.planner import Infeasible
+
+    config = cfg.PlannerConfig()
+    rng = np.random.default_rng(11)
+    low, high = np.array(config.position_min), np.array(config.position_max)
+    planned = 0
+    for index in range(20):
+        start = rng.uniform(low + 0.06, high - 0.06)
+        goal = rng.uniform(low + 0.06, high - 0.06)
+        motion = "line" if index >= 16 else "joint"
+        request = PlanRequest(
+            start=tuple(start),
+            goal=tuple(goal),
+            motion=motion,
+            max_duration=float(rng.uniform(0.8, 5.0)),
+            seed=index + 1,
+        )
+        try:
+            result = plan(request, config)
+        except Infeasible:
+            continue
+        planned += 1
+        t = np.append(np.arange(0.0, result.duration, 1e-3), result.duration)
+        _, v, a = result.trajectory.at_time(t)
+        j = result.trajectory.jerk_at(t)
+        assert np.all(np.abs(v) <= np.array(config.max_velocity) * (1 + 1e-9))
+        assert np.all(np.abs(a) <= np.array(config.max_acceleration) * (1 + 1e-9))
+        assert np.all(np.abs(j) <= np.array(config.max_jerk) * (1 + 1e-9))
+        assert result.duration <= request.max_duration
+        if motion == "joint":
+            np.testing.assert_array_equal(result.samples.positions[-1], goal)
+    assert planned >= 12
