@@ -53,7 +53,7 @@ from arm_traj_planner.blending import (
     polyline_deviation,
 )
 from arm_traj_planner.cartesian import DURATION_MARGIN, PathTrajectory
-from arm_traj_planner.config import PlannerConfig
+from arm_traj_planner.config import PlannerConfig, paper_config
 from arm_traj_planner.families import axis_limits_from
 from arm_traj_planner.kinematics import GantryKinematics
 from arm_traj_planner.planner import Infeasible, PlanRequest, plan
@@ -485,7 +485,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--shaped-budget", type=float, default=4.5)
     arguments = parser.parse_args(argv)
-    config = PlannerConfig()
+    # Issue 3's planner (S-curve, least normalised peak |a|) for every row that does not name
+    # its profile or objective: the shipped default is issue 9's shaped/weighted one.
+    config = paper_config()
     began = time.perf_counter()
     stop, _ = planned_row("stop-and-go", PORTAL, 0.0, arguments.budget, arguments.seed, config)
     blended, result = planned_row(

@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     spin = threading.Thread(target=executor.spin, daemon=True)
     spin.start()
     print(f"machine: {os.cpu_count()} CPUs, ROS_DOMAIN_ID {os.environ.get('ROS_DOMAIN_ID')}")
-    config = cfg.PlannerConfig()
+    config = cfg.paper_config()  # issue 3's S-curve planner, as bench/blending.py
     header = (
         f"{'row':<14}{'residual mm':>12}{'trial RMS err':>15}{'paced RMS err':>15}"
         f"{'paced max err':>15}  measured peak |a| x/y/z/q (planned)"
