@@ -158,7 +158,9 @@ def residual_rate_table() -> None:
     print(header)
     print("-" * len(header))
     for optimizer in ("none", "analytic"):
-        result = plan(PlanRequest(start=START, goal=GOAL, optimizer=optimizer), shipped_config())
+        # The paper's S-curve: its baseline and its least peak |a| plan (issue 9's rows).
+        request = PlanRequest(start=START, goal=GOAL, optimizer=optimizer)
+        result = plan(request, cfg.paper_config())
         end = result.duration
         for rate_hz in (240.0, 1000.0):
             times, displacement = payload_run(result.trajectory, rate_hz)
