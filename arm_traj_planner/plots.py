@@ -44,6 +44,8 @@ PLANNED_STYLE: dict[str, Any] = {"color": "tab:blue", "linewidth": 1.6}
 MEASURED_STYLE: dict[str, Any] = {"color": "tab:orange", "linewidth": 1.1, "alpha": 0.9}
 LIMIT_STYLE: dict[str, Any] = {"color": "tab:red", "linestyle": "--", "linewidth": 1.0}
 DPI = 100
+# Units of the objectives whose values carry one (the others are ratios to the limits).
+OBJECTIVE_UNITS = {"residual_vibration": "m", "duration": "s", "peak_accel": "m/s², rad/s² mixed"}
 LIMIT_ON_SCALE = 4.0  # a limit is drawn to scale when within this factor of the signal's peak
 DENSE_RATE_HZ = 1000.0  # plotted signals of a planned trajectory: fine enough for jerk steps
 
@@ -257,7 +259,8 @@ def plot_convergence(
             closed_form, color="tab:green", linestyle=":", label=f"closed form {closed_form:.4g}"
         )
     ax.set_xlabel("iteration")
-    ax.set_ylabel(f"best {objective} so far (lower is better)")
+    unit = OBJECTIVE_UNITS.get(objective, "")
+    ax.set_ylabel(f"best {objective}{f' ({unit})' if unit else ''} so far (lower is better)")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best")
     ax.set_title(title or "convergence of the best fitness")
