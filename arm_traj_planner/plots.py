@@ -47,6 +47,8 @@ DPI = 100
 # Units of the objectives whose values carry one (the others are ratios to the limits).
 OBJECTIVE_UNITS = {"residual_vibration": "m", "duration": "s", "peak_accel": "m/s², rad/s² mixed"}
 LIMIT_ON_SCALE = 4.0  # a limit is drawn to scale when within this factor of the signal's peak
+# Least y range per row of plot_profiles (m or rad, /s, /s², /s³): below it a signal is flat.
+MIN_SPAN = (2e-3, 2e-3, 2e-2, 2e-1)
 DENSE_RATE_HZ = 1000.0  # plotted signals of a planned trajectory: fine enough for jerk steps
 
 
@@ -160,6 +162,7 @@ def plot_profiles(
                     )
             ax.set_ylabel(f"{QUANTITIES[order]} ({_unit(axis, order)})")
             ax.grid(True, alpha=0.3)
+            _readable_span(ax, MIN_SPAN[order])
             if order == 0:
                 ax.set_title(_joint_label(joint_names, axis))
             if order == 3:
@@ -176,6 +179,16 @@ def plot_profiles(
     figure.legend(handles, labels, loc="outside lower center", ncols=len(labels))
     figure.suptitle(title or "planned motion per axis")
     return _save(figure, Path(path))
+
+
+def _readable_span(ax: Any, min_span: float) -> None:
+    """No offset notation, and at least ``min_span`` of y range: an axis that barely moves
+    (Z on a level arc) would otherwise blow micrometres of servo sag up to full height."""
+    ax.ticklabel_format(axis="y", useOffset=False)
+    low, high = ax.get_ylim()
+    if high - low < min_span:
+        middle = 0.5 * (low + high)
+        ax.set_ylim(middle - 0.5 * min_span, middle + 0.5 * min_span)
 
 
 def planned_tool_acceleration(signals: Signals, tool_offset: float) -> FloatArray:
