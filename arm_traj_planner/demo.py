@@ -25,7 +25,7 @@ import sys
 import time
 from collections.abc import Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -49,6 +49,7 @@ STARTUP_TIMEOUT_S = 60.0
 SETTLE_S = 1.0  # s recorded after each move's planned end: the payload's residual slosh
 PLAN_TIMEOUT_S = 120.0
 DEFAULT_OUTPUT = Path("build") / "demo"
+SHIFT = "start shift"  # s the recording was moved to best match the plan (align_to_plan)
 
 
 @dataclass(frozen=True)
@@ -180,6 +181,32 @@ def _start_joints(request: PlanRequest, kinematics: GantryKinematics) -> list[fl
     return [float(v) for v in kinematics.pose_to_joints(np.asarray(request.start))]
 
 
+def align_to_plan(
+    recording: Recording, planned_positions_at: Any, search: float = 0.25, step: float = 0.002
+) -> tuple[Recording, float]:
+    """The recording shifted in time so its joint positions best match the plan's (least
+    squares over shifts of -search..+search s, in ``step`` s), and that shift (s). The start
+    stamp of an executed plan is only known to a few tens of ms (the first joint state after
+    the reply); this puts the move's end, where the residual starts, where it belongs."""
+    times = recording.joint_times
+    measured = recording.joint_positions
+    best_shift, best_error = 0.0, math.inf
+    for shift in np.arange(-search, search + 0.5 * step, step):
+        planned = np.asarray(planned_positions_at(times - shift))
+        error = float(np.mean((measured - planned) ** 2))
+        if error < best_error:
+            best_shift, best_error = float(shift), error
+    return (
+        replace(
+            recording,
+            joint_times=recording.joint_times - best_shift,
+            imu_times=recording.imu_times - best_shift,
+            payload_times=recording.payload_times - best_shift,
+        ),
+        best_shift,
+    )
+
+
 class Demo:
     def __init__(self, client: PlannerClient, output: Path, seed: int) -> None:
         self.client = client
@@ -299,6 +326,8 @@ class Demo:
         if recording is None:
             self.failures.append(f"{move.name}/{label}: too few sensor samples recorded")
         else:
+            recording, shift = align_to_plan(recording, _planned_positions_at(response))
+            phases[SHIFT] = shift
             measured = measure(
                 recording, _planned_positions_at(response), response.duration, self.cutoff
             )
@@ -505,7 +534,8 @@ def _report(row: Row | None, move: Move, label: str) -> None:
         print(
             f"demo: {move.name} / {label}: {row.duration:.2f} s, {row.evaluations} evaluations in "
             f"{row.planning_time:.2f} s, executed; slosh {_value(row.measured_residual, 1e3)} mm "
-            f"(wall s: {', '.join(f'{k} {v:.1f}' for k, v in row.phases.items())})"
+            f"(wall s: {', '.join(f'{k} {v:.1f}' for k, v in row.phases.items() if k != SHIFT)}"
+            f"; recording shifted {1e3 * row.phases.get(SHIFT, 0.0):+.0f} ms onto the plan)"
         )
 
 

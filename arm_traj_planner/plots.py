@@ -241,6 +241,7 @@ def plot_imu(
         ax.set_title(f"{AXIS_LABELS[axis]}: tool {kind}")
         ax.set_ylabel(f"{kind} ({_unit(axis, 2)})")
         ax.grid(True, alpha=0.3)
+        _readable_span(ax, MIN_SPAN[2])
         if axis >= 2:
             ax.set_xlabel("time (s)")
     handles, labels = grid[0][0].get_legend_handles_labels()
