@@ -301,6 +301,10 @@ def resolve_request(request: PlanRequest, config: cfg.PlannerConfig) -> _Resolve
     fitness = _choice("fitness", request.fitness, config.fitness, cfg.FITNESSES)
     objective = _choice("objective", request.objective, config.objective, cfg.OBJECTIVES)
     shaper = _choice("shaper", request.shaper, config.shaper, cfg.SHAPERS)
+    if objective == "duration" and profile == "shaped" and not request.profile:
+        # The shortest move is the default's only where the shaper adds nothing: a
+        # time-optimal request left to the default profile is the plain S-curve.
+        profile = "scurve"
     if profile == "trapezoid" and objective == "peak_jerk":
         raise InvalidRequest("objective 'peak_jerk' needs a jerk-limited profile, not 'trapezoid'")
     if not isinstance(request.seed, int) or not 0 <= request.seed < 2**32:

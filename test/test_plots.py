@@ -10,13 +10,13 @@ import pytest
 
 from arm_traj_planner import plots
 from arm_traj_planner.cli import main
-from arm_traj_planner.config import PlannerConfig
+from arm_traj_planner.config import paper_config
 from arm_traj_planner.measurement import Recording
 from arm_traj_planner.planner import PlanRequest, plan
 
 START = (0.1, 0.1, 0.05, 0.0)
 GOAL = (0.4, 0.3, 0.15, 1.5708)
-CONFIG = PlannerConfig()
+CONFIG = paper_config()  # the paper's S-curve (the shipped default is 'shaped')
 
 
 def image(path, min_height: int = 400):
