@@ -346,8 +346,8 @@ class SimChannel:
             timeout_sec=min(timeout, 1.0)
         ):
             raise SimulatorUnavailable(
-                f"simulated arm '{self.label}' has no run_trial service (trial_transport "
-                "'record'); an arm without it needs trial_transport 'stream'"
+                f"simulated arm '{self.label}' is not available: no run_trial service found "
+                "(trial_transport 'record'; an arm that has only a reset needs 'stream')"
             )
         if self.stream_records:  # collect the streams too, from whatever comes next
             with self._lock:
