@@ -343,7 +343,8 @@ def batch_rate(config: cfg.PlannerConfig) -> None:
     reference_fitness(candidates[:200])
     reference = (time.perf_counter() - began) / 200 * 700
     print(
-        f"\n## Fitness evaluations (loaded machine): shaped optimized, 4 Hz +-10 %, 3 s move, "
+        f"\n## Fitness evaluations (wall time; a shared machine halves it): "
+        f"shaped optimized, 4 Hz +-10 %, 3 s move, "
         f"batch path: {700 / elapsed:.0f} candidates/s ({elapsed * 1e3:.0f} ms for 700); "
         f"same-run reference, the object path (decode + model per candidate): "
         f"{700 / reference:.0f} candidates/s; batch / object {reference / elapsed:.2f}x"
@@ -432,7 +433,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--skip-model", action="store_true", help="only the --sim part")
     arguments = parser.parse_args(argv)
     config = liquid_config()
-    print(f"machine: {os.cpu_count()} CPUs, shared with other work (timings are loaded)")
+    print(f"machine: {os.cpu_count()} CPUs; timings are wall time: quiet the machine first")
     if not arguments.skip_model:
         fixed = fixed_plans(config)
         first_plans: dict[str, Any] = {}
