@@ -119,6 +119,14 @@ def _limit_ratio(profile: Profile1D, limits: AxisLimits, with_jerk: bool) -> flo
     return max(ratios)
 
 
+def duration_from_unit(unit: float, shortest: float, max_duration: float) -> float:
+    """The move's duration (s) for a decision variable ``unit`` in [0, 1] (clipped):
+    ``shortest`` at 0, ``max_duration`` at 1."""
+    u_duration = float(np.clip(unit, 0.0, 1.0))
+    # min(): shortest + 1 * (max - shortest) can round an ulp above max_duration.
+    return min(shortest + u_duration * (max_duration - shortest), max_duration)
+
+
 @dataclass(frozen=True)
 class CandidatePeaks:
     """Analytic peaks of n decoded candidates, one row per candidate, joints along axis 1.
@@ -229,11 +237,7 @@ class JointMoveFamily:
     def duration_of(self, x: NDArray[np.float64]) -> float:
         if not self.variable_duration:
             return self.max_duration
-        u_duration = float(np.clip(x[-1], 0.0, 1.0))
-        # min(): shortest + 1 * (max - shortest) can round an ulp above max_duration.
-        return min(
-            self.shortest + u_duration * (self.max_duration - self.shortest), self.max_duration
-        )
+        return duration_from_unit(x[-1], self.shortest, self.max_duration)
 
     def decode(self, x: NDArray[np.float64]) -> JointSpaceTrajectory:
         """The trajectory of decision vector ``x`` (clipped into the box)."""

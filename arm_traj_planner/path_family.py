@@ -45,6 +45,7 @@ from .families import (
     BASELINE_CRUISE_SHARE,
     BASELINE_JERK_SHARE,
     DEFAULT_WEIGHTS,
+    duration_from_unit,
     planned_shortest,
     too_short_message,
 )
@@ -225,9 +226,7 @@ class PathMoveFamily:
     def duration_of(self, x: FloatArray) -> float:
         if not self.variable_duration:
             return self.max_duration
-        # min(): shortest + 1 * (max - shortest) can round an ulp above max_duration.
-        stretch = float(np.clip(x[-1], 0, 1)) * (self.max_duration - self.shortest)
-        return min(self.shortest + stretch, self.max_duration)
+        return duration_from_unit(x[-1], self.shortest, self.max_duration)
 
     def segment_durations(self, duration: float) -> FloatArray:
         """Each segment's share of ``duration`` (s); their sum never exceeds it (the last

@@ -42,7 +42,7 @@ from .cartesian import (
     PathTrajectory,
     SegmentPlanner,
 )
-from .families import DEFAULT_WEIGHTS, JointMoveFamily
+from .families import DEFAULT_WEIGHTS, JointMoveFamily, duration_from_unit
 from .kinematics import GantryKinematics
 from .objectives import (
     Evaluator,
@@ -366,8 +366,7 @@ class ShapedJointFamily:
     def duration_of(self, x: FloatArray) -> float:
         if not self.variable_duration:
             return self.max_duration
-        u = float(np.clip(x[-1], 0.0, 1.0))
-        return min(self.shortest + u * (self.max_duration - self.shortest), self.max_duration)
+        return duration_from_unit(x[-1], self.shortest, self.max_duration)
 
     def _split(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
         return x[:3], x[3 : 3 + self.design.variables]
@@ -719,8 +718,7 @@ class ShapedPathFamily:
     def duration_of(self, x: FloatArray) -> float:
         if not self.variable_duration:
             return self.max_duration
-        u = float(np.clip(x[-1], 0.0, 1.0))
-        return min(self.shortest + u * (self.max_duration - self.shortest), self.max_duration)
+        return duration_from_unit(x[-1], self.shortest, self.max_duration)
 
     def decode(self, x: FloatArray) -> ShapedPathCandidate:
         x = np.clip(np.asarray(x, dtype=float), self.bounds[:, 0], self.bounds[:, 1])
