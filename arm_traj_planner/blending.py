@@ -67,6 +67,8 @@ MIN_CORNER_SHARE = 1e-3
 #: :data:`PIECE_SAMPLES` in every piece (line transition, cruise, blend), however short.
 UNIFORM_SAMPLES = 513
 PIECE_SAMPLES = 65
+#: Extra samples across the two grid intervals around each sampled maximum.
+REFINE_SAMPLES = 32
 #: Two directions closer than this (rad) are collinear: the blend is a straight piece.
 COLLINEAR_ANGLE = 1e-9
 
@@ -821,11 +823,17 @@ _JOIN_OFFSET = 1e-12
 
 def blended_peaks(path: BlendedPath, kinematics: GantryKinematics) -> BlendedPeaks:
     """Peaks of ``path`` at its design duration, sampled on :data:`UNIFORM_SAMPLES` uniform
-    lam values, :data:`PIECE_SAMPLES` in every piece and both sides of every piece join.
+    lam values, :data:`PIECE_SAMPLES` in every piece and both sides of every piece join
+    (each side by :data:`_JOIN_OFFSET`, since the join's own lam may fall either side), then
+    refined: :data:`REFINE_SAMPLES` more across the two grid intervals around every sampled
+    maximum (per joint and quantity, and the lateral acceleration).
+
     Within a piece the joint derivatives are smooth (polynomials, and sines of the tool
-    offset's Q turn), so with 64 intervals per piece the sampled maxima are within about
-    1e-4 relative of the true ones; the planner's 0.5 % duration margin (1.5 % on jerk)
-    covers that, and the fuzz checks every plan at 1 kHz."""
+    offset's Q turn). Without the refinement the sampled maxima read up to 0.8 % low on
+    jerk and 0.55 % on acceleration (test_blending's dense check on fuzz geometries); with
+    it they are within 3e-4 of a 2,000,001-sample lam grid. The planner's 0.5 % duration
+    margin (1 % on acceleration, 1.5 % on jerk) covers the rest, and the fuzz checks every
+    plan at 1 kHz."""
     joins = path.lambda_breakpoints
     edges = np.concatenate([[0.0], joins, [1.0]])
     within = np.linspace(0.0, 1.0, PIECE_SAMPLES)
@@ -834,21 +842,41 @@ def blended_peaks(path: BlendedPath, kinematics: GantryKinematics) -> BlendedPea
             [
                 np.linspace(0.0, 1.0, UNIFORM_SAMPLES),
                 (edges[:-1, None] + within[None, :] * np.diff(edges)[:, None]).ravel(),
+                # Both sides of every join, explicitly: lam = join itself maps to tau just
+                # below the piece's start by round-off, i.e. into the earlier piece, so the
+                # later piece's first value (where a corner's jerk peaks) needs its own sample.
                 np.clip(joins - _JOIN_OFFSET, 0.0, 1.0),
+                np.clip(joins + _JOIN_OFFSET, 0.0, 1.0),
             ]
         )
     )
-    pose = path.pose_lambda_derivatives(lam)
-    _, g1, g2, g3 = kinematics.joint_derivatives(*pose)
+    magnitudes = _peak_magnitudes(path, kinematics, lam)
+    # Refine across the two grid intervals next to each sampled maximum: exact values, so
+    # an interval that spans a join just samples both pieces.
+    centres = np.unique(np.argmax(magnitudes, axis=0))
+    low = lam[np.maximum(centres - 1, 0)]
+    high = lam[np.minimum(centres + 1, len(lam) - 1)]
+    fractions = np.linspace(0.0, 1.0, REFINE_SAMPLES + 1)
+    extra = (low[:, None] + fractions[None, :] * (high - low)[:, None]).ravel()
+    peak = np.maximum(magnitudes.max(axis=0), _peak_magnitudes(path, kinematics, extra).max(axis=0))
     tau = path.tau_total
-    lateral = lateral_per_rate(pose[1], pose[2])
     return BlendedPeaks(
         path=path,
-        velocity=np.abs(g1).max(axis=0) / tau,
-        acceleration=np.abs(g2).max(axis=0) / tau**2,
-        jerk=np.abs(g3).max(axis=0) / tau**3,
-        lateral=float(lateral.max()) / tau**2,
+        velocity=peak[0:4] / tau,
+        acceleration=peak[4:8] / tau**2,
+        jerk=peak[8:12] / tau**3,
+        lateral=float(peak[12]) / tau**2,
     )
+
+
+def _peak_magnitudes(
+    path: BlendedPath, kinematics: GantryKinematics, lam: FloatArray
+) -> FloatArray:
+    """(N, 13): |g1|, |g2|, |g3| per joint (per lam^k) and the lateral per lam_dot^2."""
+    pose = path.pose_lambda_derivatives(lam)
+    _, g1, g2, g3 = kinematics.joint_derivatives(*pose)
+    lateral = lateral_per_rate(pose[1], pose[2])
+    return np.concatenate([np.abs(g1), np.abs(g2), np.abs(g3), lateral[:, None]], axis=1)
 
 
 #: Compass search over the design: first step and last step (factors on each scale), and

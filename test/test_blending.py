@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from bench_loader import load_bench
 
 from arm_traj_planner import config as cfg
 from arm_traj_planner.blending import (
@@ -33,6 +34,7 @@ PORTAL = np.array(
 CONFIG = cfg.PlannerConfig()
 LIMITS = axis_limits_from(CONFIG.max_velocity, CONFIG.max_acceleration, CONFIG.max_jerk)
 KINEMATICS = GantryKinematics(CONFIG.tool_offset)
+fuzz = load_bench("fuzz")
 
 
 def portal_request(radius: float | tuple[float, ...] = 0.03, **fields) -> PlanRequest:
@@ -209,6 +211,65 @@ def test_design_peaks_scale_with_duration():
     np.testing.assert_allclose(v, peaks.velocity / 2)
     np.testing.assert_allclose(a, peaks.acceleration / 4)
     np.testing.assert_allclose(j, peaks.jerk / 8)
+
+
+# The blended runs of bench/fuzz.py --blended --seed 6, cases 75207 and 80892: their design
+# peaks missed the jerk at the start of a corner (a piece's first value), by 5 % and 3 %.
+FUZZ_75207 = np.array(
+    [
+        (0.15947117261091598, 0.4539684567952007, 0.012536227072718353, 0.9360393552872104),
+        (0.07916290521719328, 0.5895017035754697, 0.2710653186706022, 0.38646973077765834),
+        (0.25054924066941436, 0.28552917670267314, 0.09799215616079421, 1.588189201330862),
+        (0.3395234829771855, 0.12772356641569985, 0.008142207169890905, -1.0619708024894203),
+    ]
+)
+FUZZ_80892 = np.array(
+    [
+        (0.08526969189870692, 0.26040563291112734, 0.18441953302064054, -0.799168820682139),
+        (0.21944284380116844, 0.2381272673850072, 0.04555459539395934, -1.1467640394466345),
+        (0.4318027467239067, 0.32605478467497406, 0.2835201051198504, -2.6714360066967573),
+        (0.014999020966327147, 0.4148526658653739, 0.04395518022119775, -2.533165007498347),
+    ]
+)
+
+
+@pytest.mark.parametrize(
+    ("poses", "radii"),
+    [
+        (PORTAL, (0.03, 0.03)),
+        (FUZZ_75207, (0.03656316968954122, 0.20201558498903455)),
+        (FUZZ_80892, (0.06007556728565129, 0.0017066845282272315)),
+    ],
+    ids=["portal", "fuzz-75207", "fuzz-80892"],
+)
+@pytest.mark.parametrize("step", [0.3, 0.35714285714285715, 0.4, 0.5])
+def test_design_peaks_hold_both_sides_of_every_piece_join(poses, radii, step):
+    """The sampled peaks are at least every piece's value at both of its ends (evaluated
+    inside the piece, not through lam) and within 1e-4 of a dense sampling."""
+    path = BlendedPath(poses, radii, LIMITS, CONFIG.tool_offset, design=BlendDesign(step=step))
+    peaks = blended_peaks(path, KINEMATICS)
+    tau = path.tau_total
+    ends = []
+    for piece in path._pieces:
+        ends.append(piece.derivatives(np.array([0.0, piece.duration])))
+    pose = [np.concatenate([end[k] for end in ends]) for k in range(4)]
+    pose[1:] = [value * tau**k for k, value in enumerate(pose[1:], start=1)]
+    _, g1, g2, g3 = KINEMATICS.joint_derivatives(*pose)
+    for sampled, exact, power in ((peaks.velocity, g1, 1), (peaks.acceleration, g2, 2)):
+        assert np.all(sampled >= np.abs(exact).max(axis=0) / tau**power * (1 - 1e-9))
+    assert np.all(peaks.jerk >= np.abs(g3).max(axis=0) / tau**3 * (1 - 1e-9))
+    lam = np.linspace(0.0, 1.0, 400_001)
+    _, _, dense_accel, dense_jerk = path.joint_lambda_derivatives(KINEMATICS, lam)
+    assert np.all(peaks.acceleration >= np.abs(dense_accel).max(axis=0) / tau**2 * (1 - 5e-4))
+    assert np.all(peaks.jerk >= np.abs(dense_jerk).max(axis=0) / tau**3 * (1 - 5e-4))
+
+
+@pytest.mark.parametrize("index", [75207, 80892])
+def test_fuzz_cases_that_broke_the_jerk_limit_at_the_shortest_duration(index):
+    """Both re-plan at their shortest duration (bench/fuzz.py's check) and keep the jerk."""
+    outcome = fuzz.run_case(fuzz.make_case(6, index, fuzz.BLEND_MIX))
+    assert outcome.outcome == "infeasible"
+    assert outcome.violations == {}
 
 
 @pytest.mark.slow
