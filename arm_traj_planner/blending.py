@@ -356,7 +356,6 @@ class BlendedPath:
         design: BlendDesign | None = None,
         shape: str = "quintic",
         _geometry_cache: dict[Any, Any] | None = None,
-        rest_at_ends: bool = True,
     ) -> None:
         corners = np.array(poses, dtype=np.float64)
         if corners.ndim != 2 or corners.shape[1] != 4 or len(corners) < 3:
@@ -373,7 +372,6 @@ class BlendedPath:
         self.max_lateral_acceleration = float(max_lateral_acceleration)
         self.design = design
         self.shape = shape
-        self.rest_at_ends = bool(rest_at_ends)
         v_max = np.array([lim.v_max for lim in limits], dtype=float)
         a_max = np.array([lim.a_max for lim in limits], dtype=float)
         j_max = np.array([lim.j_max for lim in limits], dtype=float)
@@ -410,9 +408,8 @@ class BlendedPath:
             corner_accel = min(float(a_max[:3].min()), self.max_lateral_acceleration)
             corner_accel *= design.accel
             corner_jerk = float(j_max[:3].min()) * design.jerk
-        # At rest at both ends, or (timed by a rest-to-rest lam(t): LambdaTimedBlend)
-        # cruising there.
-        speeds = [0.0 if self.rest_at_ends else float(cruise[0])]
+        # At rest at both ends.
+        speeds = [0.0]
         for index, (_, curvature, curvature_rate) in enumerate(blends):
             limit = min(cruise[index], cruise[index + 1])
             if curvature > 0.0:
@@ -421,7 +418,7 @@ class BlendedPath:
                 limit = min(limit, (corner_jerk / curvature_rate) ** (1.0 / 3.0))
             floor = MIN_CORNER_SHARE * min(cruise[index], cruise[index + 1])
             speeds.append(max(min(limit * design.corner, cruise[index], cruise[index + 1]), floor))
-        speeds.append(0.0 if self.rest_at_ends else float(cruise[-1]))
+        speeds.append(0.0)
         # Lines between corners: each must reach its end speed from its start speed.
         line_lengths = lengths - np.array([0.0, *self.radii]) - np.array([*self.radii, 0.0])
         # One forward and one backward pass suffice: the backward pass only lowers a start
@@ -547,7 +544,6 @@ class BlendedPath:
             self.tool_offset,
             self.max_lateral_acceleration,
             self.shape,
-            self.rest_at_ends,
         )
 
     # -- what SegmentPlanner / PathTrajectory use ---------------------------------------------
@@ -577,7 +573,6 @@ class BlendedPath:
             design,
             self.shape,
             self._geometry_cache,
-            self.rest_at_ends,
         )
 
     def pose_lambda_derivatives(
@@ -975,55 +970,3 @@ class BlendPlanner:
         point = self._search(start.path.design.as_array(), cost)
         chosen = self.peaks(BlendDesign.from_array(point))
         return chosen if self.fits(chosen, duration) else self.fastest()
-
-
-class LambdaTimedBlend:
-    """A blended path timed like a line: by a rest-to-rest ``lam(t)`` (a double-S, or the
-    shaped one of ``profile: shaped``), its design cruising at both ends instead of starting
-    and ending at rest. It is deliberately not a BlendedPath, so the path families treat it
-    as a plain segment (cartesian.SegmentPlanner measures its lam shapes). Shaping lam(t)
-    keeps the geometry exact: the tool stays on the blended path whatever lam(t) does.
-
-    The peaks of a blend are sampled on the planners' time grids (uniform plus refinement
-    around the maxima); corners take a small share of lam, so SegmentPlanner's lam table is
-    the finer ``lambda_table_size`` for it.
-    """
-
-    lambda_table_size = 16385
-
-    def __init__(self, path: BlendedPath) -> None:
-        if path.rest_at_ends:
-            path = BlendedPath(
-                path.poses,
-                path.radii,
-                path.limits,
-                path.tool_offset,
-                path.max_lateral_acceleration,
-                path.design,
-                path.shape,
-                rest_at_ends=False,
-            )
-        self.blended = path
-
-    @property
-    def start_pose(self) -> FloatArray:
-        return self.blended.start_pose
-
-    @property
-    def end_pose(self) -> FloatArray:
-        return self.blended.end_pose
-
-    @property
-    def is_motionless(self) -> bool:
-        return False
-
-    def pose(self, lam: ArrayLike) -> FloatArray:
-        return self.blended.pose(lam)
-
-    def joint_lambda_derivatives(
-        self, kinematics: GantryKinematics, lam: ArrayLike
-    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        return self.blended.joint_lambda_derivatives(kinematics, lam)
-
-    def joint_positions(self, kinematics: GantryKinematics, samples: int = 2001) -> FloatArray:
-        return self.blended.joint_positions(kinematics, samples)

@@ -427,9 +427,7 @@ class SegmentPlanner:
 
     def __post_init__(self) -> None:
         self._v_max, self._a_max, self._j_max = _limit_arrays(self.limits)
-        # A segment may ask for a finer table (blending.LambdaTimedBlend: its corners take a
-        # small share of lam).
-        self._table_size = int(getattr(self.segment, "lambda_table_size", LAMBDA_TABLE_SIZE))
+        self._table_size = LAMBDA_TABLE_SIZE
         _, g1, g2, g3 = self.segment.joint_lambda_derivatives(
             self.kinematics, np.linspace(0.0, 1.0, self._table_size)
         )

@@ -26,6 +26,7 @@ TRIAL_RESETS = ("reset", "return_move")
 TRIAL_TRANSPORTS = ("record", "stream")
 IDENTIFY_AXES = ("x", "y")
 IDENTIFY_SOURCES = ("auto", "payload", "imu")
+BLEND_POLICIES = ("objective", "always")
 OBJECTIVES = (
     "peak_accel_normalized",
     "peak_accel",
@@ -219,6 +220,15 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         "corners (m/s^2); it also bounds the liquid's surface tilt there (about a/g).",
         low=1e-3,
         high=1e3,
+    ),
+    ParameterSpec(
+        "blend_policy",
+        "objective",
+        "What a blend radius > 0 means (fitness model): 'objective' (an allowance, as Pilz's: "
+        "the path is planned blended and stopping at every waypoint, and the objective's "
+        "lower fitness wins; stop-and-go also when only it fits max_duration) or 'always' "
+        "(blend wherever a radius is given).",
+        choices=BLEND_POLICIES,
     ),
     ParameterSpec(
         "optimizer_particles", 7, "Swarm or population size (paper: 7).", low=2, high=1000
@@ -434,6 +444,7 @@ UNITS: dict[str, str] = {
     "sample_rate_hz": "Hz",
     "tool_offset": "m",
     "max_lateral_acceleration": "m/s²",
+    "blend_policy": "-",
     "optimizer_particles": "-",
     "optimizer_iterations": "-",
     "rtppso_w_min": "-",
@@ -486,6 +497,7 @@ class PlannerConfig:
     sample_rate_hz: float = 100.0
     tool_offset: float = 0.05
     max_lateral_acceleration: float = 2.0
+    blend_policy: str = "objective"
     optimizer_particles: int = 7
     optimizer_iterations: int = 9
     rtppso_w_min: float = 0.0

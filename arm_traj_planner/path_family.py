@@ -30,7 +30,6 @@ from .blending import (
     BlendDesign,
     BlendedPath,
     BlendPlanner,
-    LambdaTimedBlend,
     LinearLambda,
 )
 from .cartesian import (
@@ -147,7 +146,7 @@ class PathMoveFamily:
     """
 
     joint_names: tuple[str, ...]
-    segments: tuple[CartesianSegment | BlendedPath | LambdaTimedBlend, ...]
+    segments: tuple[CartesianSegment | BlendedPath, ...]
     kinematics: GantryKinematics
     axis_limits: tuple[AxisLimits, ...]
     max_duration: float

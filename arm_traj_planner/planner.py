@@ -26,7 +26,6 @@ from . import config as cfg
 from .blending import (
     BlendedPath,
     BlendError,
-    LambdaTimedBlend,
     check_blend_radii,
     resolve_blend_radii,
 )
@@ -577,11 +576,11 @@ def _build_family(
             variable_duration=variable_duration,
         )
     elif resolved.profile == "shaped":
-        # A blended run is shaped as one segment: its lam(t) (a double-S) is shaped,
-        # its design cruises at the ends (blending.LambdaTimedBlend).
+        # Blended runs are timed by their design (_plan_resolved plans them as 'scurve').
         plain = tuple(
-            LambdaTimedBlend(segment) if isinstance(segment, BlendedPath) else segment
+            segment
             for segment in _cartesian_segments(resolved, config)
+            if isinstance(segment, CartesianSegment)
         )
         family = ShapedPathFamily(
             joint_names=tuple(config.joint_names),
@@ -626,11 +625,134 @@ def plan(
     """
     if on_stop not in ("raise", "best"):
         raise ValueError(f"on_stop must be 'raise' or 'best', got {on_stop!r}")
-    began = time.perf_counter()
     config = config or cfg.PlannerConfig()
     resolved = resolve_request(request, config)
     if resolved.fitness == "sim" and evaluator is None:
         raise SimulatorUnavailable("fitness 'sim' needs a simulated arm; none is connected")
+    if (
+        config.blend_policy == "objective"
+        and resolved.fitness == "model"
+        and any(radius > 0.0 for radius in resolved.blend_radii)
+    ):
+        return _blended_or_stopped(request, resolved, config, should_stop, callback, on_stop)
+    return _plan_resolved(request, resolved, config, evaluator, should_stop, callback, on_stop)
+
+
+def _shaped_path_shortest(
+    resolved: _Resolved, config: cfg.PlannerConfig, axis_limits: tuple[Any, ...]
+) -> float:
+    """The shortest duration (s) at which a shaped path's baseline keeps every limit:
+    max_duration if it does there, else grown by 10 % steps until it does, then bisected
+    (to 1e-4 relative)."""
+
+    def fits(duration: float) -> bool:
+        try:
+            family = _build_family(
+                replace(resolved, max_duration=duration), config, axis_limits, False
+            )
+        except InfeasibleError:
+            return False
+        return trajectory_excess(family.decode(family.default_x()), family.limits) <= 0.0
+
+    if fits(resolved.max_duration):
+        return resolved.max_duration
+    low, high = resolved.max_duration, resolved.max_duration * 1.1
+    while not fits(high):
+        if high > MAX_REQUEST_DURATION:
+            return high
+        low, high = high, high * 1.1
+    while high - low > 1e-4 * high:
+        middle = 0.5 * (low + high)
+        if fits(middle):
+            high = middle
+        else:
+            low = middle
+    return high
+
+
+def _blended_or_stopped(
+    request: PlanRequest,
+    resolved: _Resolved,
+    config: cfg.PlannerConfig,
+    should_stop: Callable[[], bool] | None,
+    callback: Callable[[Progress], None] | None,
+    on_stop: str,
+) -> PlanResult:
+    """A blend radius is an allowance (Pilz's blend_radius likewise), not an order: the
+    tool may also stay on the polyline, stopping at the waypoints. Both are planned and the
+    lower fitness of the request's objective wins, so a blend is taken where it helps the
+    objective and stop-and-go where it does not. Stop-and-go is the only way to cancel the
+    liquid at a corner whose radius is below about v L (the corner speed times the shaper's
+    length), and it can be shorter at small radii. Also, when the blended path cannot fit
+    in max_duration but stop-and-go can, stop-and-go is planned; INFEASIBLE carries the
+    shorter of the two shortest durations. Only for ``fitness: model``: with ``sim``,
+    planning twice would double the trials on the arm."""
+    began = time.perf_counter()
+    stopped_request = replace(resolved, blend_radii=(0.0,) * len(resolved.blend_radii))
+    try:
+        blended = _plan_resolved(request, resolved, config, None, should_stop, callback, on_stop)
+    except Infeasible as blended_error:
+        try:
+            stopped = _plan_resolved(
+                request, stopped_request, config, None, should_stop, None, on_stop
+            )
+        except Infeasible as stopped_error:
+            shortest = min(blended_error.shortest_duration, stopped_error.shortest_duration)
+            raise Infeasible(
+                f"{blended_error} (stopping at every waypoint instead: shortest "
+                f"{stopped_error.shortest_duration:.6g} s)",
+                shortest,
+            ) from None
+        note = (
+            f"stopped at every waypoint: the blended path does not fit ({blended_error}); "
+            "stop-and-go does"
+        )
+        return replace(
+            stopped,
+            message="; ".join(text for text in (note, stopped.message) if text),
+            planning_time=time.perf_counter() - began,
+        )
+    if blended.cancelled:
+        return blended
+    try:
+        stopped = _plan_resolved(request, stopped_request, config, None, should_stop, None, on_stop)
+    except Infeasible:
+        return replace(blended, planning_time=time.perf_counter() - began)
+    if stopped.cancelled or not stopped.fitness < blended.fitness:
+        return replace(blended, planning_time=time.perf_counter() - began)
+    note = (
+        f"stopped at every waypoint: fitness {stopped.fitness:.6g} ({stopped.objective}) "
+        f"against {blended.fitness:.6g} blended"
+    )
+    return replace(
+        stopped,
+        message="; ".join(text for text in (note, stopped.message) if text),
+        planning_time=time.perf_counter() - began,
+    )
+
+
+def _plan_resolved(
+    request: PlanRequest,
+    resolved: _Resolved,
+    config: cfg.PlannerConfig,
+    evaluator: Evaluator | None,
+    should_stop: Callable[[], bool] | None,
+    callback: Callable[[Progress], None] | None,
+    on_stop: str,
+) -> PlanResult:
+    """plan() after the request is resolved: one family, one optimisation."""
+    began = time.perf_counter()
+    shaping_note = ""
+    if resolved.profile == "shaped" and any(radius > 0.0 for radius in resolved.blend_radii):
+        # Shaping lam(t) does not cancel the slosh on a curved path (the tool's acceleration
+        # is not linear in lam's), and on the portal move a shaped blend left more residual
+        # than the blend design tuned for the objective (0.61 against 0.23 mm at 4.5 s):
+        # a blended path is timed by its own design, for the request's objective.
+        resolved = replace(resolved, profile="scurve")
+        shaping_note = (
+            "the blended path is timed by its blend design (profile 'shaped' does not apply "
+            "to blends: shaping lambda on a curve does not cancel the slosh)"
+        )
     variable_duration = resolved.objective == "duration" or (
         resolved.objective == "weighted" and config.weight_duration > 0.0
     )
@@ -640,7 +762,18 @@ def plan(
         family = _build_family(resolved, config, axis_limits, variable_duration)
     except InfeasibleError as error:
         if not (resolved.profile == "shaped" and not request.profile):
-            raise Infeasible(str(error), error.shortest_duration) from None
+            shortest = error.shortest_duration
+            if resolved.profile == "shaped" and resolved.motion != "joint":
+                # Its estimate (the plain path's + L per segment) may be short: check it.
+                shortest = _shaped_path_shortest(
+                    replace(resolved, max_duration=shortest), config, axis_limits
+                )
+            checked = (
+                ""
+                if shortest == error.shortest_duration
+                else (f" (checked: the shaped baseline keeps the limits from {shortest:.6g} s)")
+            )
+            raise Infeasible(f"{error}{checked}", shortest) from None
         # The shipped default 'shaped' where it fits: a move whose budget cannot hold the
         # shaper as well is planned as the plain S-curve (as before the liquid default),
         # and the result says so; naming profile 'shaped' keeps the INFEASIBLE answer.
@@ -720,6 +853,36 @@ def plan(
             raise Cancelled("planning was cancelled before the optimiser finished")
 
     trajectory = family.decode(best_x)
+    if isinstance(family, ShapedPathFamily) and trajectory_excess(trajectory, family.limits) > 0:
+        # The shaped path family's shortest duration (the plain path's plus L per segment)
+        # is an estimate: with Q turning, the tool offset's coupling can lift a shaped
+        # segment's joint peaks above the plain one's, and no candidate kept the limits.
+        if not request.profile:
+            plain = _plan_resolved(
+                request,
+                replace(resolved, profile="scurve"),
+                config,
+                evaluator,
+                should_stop,
+                callback,
+                on_stop,
+            )
+            note = (
+                "planned as profile 'scurve': no shaped plan of this path kept the limits "
+                f"in {resolved.max_duration:.6g} s (the default profile 'shaped' did not fit)"
+            )
+            return replace(
+                plain,
+                message="; ".join(text for text in (note, plain.message) if text),
+                planning_time=time.perf_counter() - began,
+            )
+        shortest = _shaped_path_shortest(resolved, config, axis_limits)
+        raise Infeasible(
+            f"max_duration {resolved.max_duration:.6g} s is too short for this shaped path: no "
+            "shaped plan kept the limits; the shortest duration whose shaped baseline keeps "
+            f"them is {shortest:.6g} s",
+            shortest,
+        )
     _refuse_limit_breaking(trajectory, family)
     samples = sample(trajectory, config.sample_rate_hz)
     return PlanResult(
@@ -740,7 +903,7 @@ def plan(
         objective=resolved.objective,
         fitness_source=resolved.fitness,
         parameters=best_x,
-        message="; ".join(text for text in (fallback_note, message) if text),
+        message="; ".join(text for text in (shaping_note, fallback_note, message) if text),
         cancelled=cancelled,
     )
 

@@ -34,7 +34,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .blending import LambdaTimedBlend
 from .cartesian import (
     DURATION_MARGIN,
     CartesianSegment,
@@ -664,7 +663,7 @@ class ShapedPathFamily:
     """Cartesian moves: each segment's lambda(t) a double-S in its share of T - L, shaped."""
 
     joint_names: tuple[str, ...]
-    segments: tuple[CartesianSegment | LambdaTimedBlend, ...]
+    segments: tuple[CartesianSegment, ...]
     kinematics: GantryKinematics
     axis_limits: tuple[AxisLimits, ...]
     max_duration: float

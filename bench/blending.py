@@ -37,7 +37,7 @@ import argparse
 import math
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -487,7 +487,9 @@ def main(argv: list[str] | None = None) -> int:
     arguments = parser.parse_args(argv)
     # Issue 3's planner (S-curve, least normalised peak |a|) for every row that does not name
     # its profile or objective: the shipped default is issue 9's shaped/weighted one.
-    config = paper_config()
+    # Blend wherever a radius is given (blend_policy 'always'): these rows compare the
+    # blends themselves. The shipped 'objective' policy's choice has rows of its own below.
+    config = replace(paper_config(), blend_policy="always")
     began = time.perf_counter()
     stop, _ = planned_row("stop-and-go", PORTAL, 0.0, arguments.budget, arguments.seed, config)
     blended, result = planned_row(
@@ -523,16 +525,28 @@ def main(argv: list[str] | None = None) -> int:
                     arguments.radius,
                     {"objective": "residual_vibration"},
                 ),
-                ("G2 blended, shaped", arguments.radius, {"profile": "shaped"}),
-                (
-                    "G2 blended, shaped+res.",
-                    arguments.radius,
-                    {"profile": "shaped", "objective": "residual_vibration"},
-                ),
             )
         ]
+        default = PlannerConfig()
+        for label, fields in (
+            ("dflt weighted", {}),
+            ("dflt residual", {"objective": "residual_vibration"}),
+        ):
+            result = plan(
+                path_request(
+                    PORTAL, arguments.radius, max_duration=shaped_budget, seed=1, **fields
+                ),
+                default,
+            )
+            choice = "stop-and-go" if result.message.startswith("stopped") else "blended"
+            kinematics = GantryKinematics(default.tool_offset)
+            shortest = shortest_planned(PORTAL, arguments.radius, default, **fields)
+            shaped_rows.append(
+                row_from_trajectory(f"{label}: {choice}", shortest, result.trajectory, kinematics)
+            )
         print(f"\nwith issue 9's liquid-aware planning, at {shaped_budget:g} s (shaped needs more")
-        print("than 3 s here: its shaper adds about 0.5 s per stop-and-go segment / blended run)")
+        print("than 3 s here: its shaper adds about 0.5 s per stop-and-go segment; blends are not")
+        print("shaped). dflt: the shipped default planner, its blend_policy 'objective' choosing")
         report(shaped_rows, PORTAL, shaped_budget)
     print(
         f"G2 blended plan at {arguments.budget:g} s: fitness {result.fitness:.4g} "

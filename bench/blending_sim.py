@@ -12,6 +12,10 @@ sim node at 1 kHz with its payload (4 Hz, zeta 0.02 in config/sim.yaml):
   measurement.residual_vibration), the RMS tracking error and the measured peak |a|;
 - the move executed in real time (paced, /joint_states at 1 kHz): RMS and max joint error
   against the plan (bench/sim.py's real_time_tracking).
+
+``--liquid`` (with ``--budget 4.5``: the shaper needs about 0.5 s per stop-and-go segment):
+the shipped default planner (profile shaped, objective weighted) stopping at the corners,
+blending them (blend_policy 'always') and choosing (blend_policy 'objective', the default).
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ import os
 import sys
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -59,6 +64,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--radius", type=float, default=0.03)
     parser.add_argument("--budget", type=float, default=3.0)
+    parser.add_argument(
+        "--liquid",
+        action="store_true",
+        help="the shipped default planner (try --budget 4.5)",
+    )
     arguments = parser.parse_args(argv)
     rclpy.init()
     node = rclpy.create_node("bench_blending_sim")
@@ -67,7 +77,20 @@ def main(argv: list[str] | None = None) -> int:
     spin = threading.Thread(target=executor.spin, daemon=True)
     spin.start()
     print(f"machine: {os.cpu_count()} CPUs, ROS_DOMAIN_ID {os.environ.get('ROS_DOMAIN_ID')}")
-    config = cfg.paper_config()  # issue 3's S-curve planner, as bench/blending.py
+    # Issue 3's S-curve planner, as bench/blending.py, blending wherever a radius is given;
+    # --liquid: the shipped default (shaped, weighted) at --budget, blended and stopped.
+    paper = replace(cfg.paper_config(), blend_policy="always")
+    shipped = cfg.PlannerConfig()
+    rows: tuple[tuple[str, float, cfg.PlannerConfig], ...] = (
+        ("stop-and-go", 0.0, paper),
+        ("G2 blended", arguments.radius, paper),
+    )
+    if arguments.liquid:
+        rows = (
+            ("shaped stop", 0.0, shipped),
+            ("shaped blend", arguments.radius, replace(shipped, blend_policy="always")),
+            ("dflt choice", arguments.radius, shipped),
+        )
     header = (
         f"{'row':<14}{'residual mm':>12}{'trial RMS err':>15}{'paced RMS err':>15}"
         f"{'paced max err':>15}  measured peak |a| x/y/z/q (planned)"
@@ -75,10 +98,12 @@ def main(argv: list[str] | None = None) -> int:
     print(header)
     print("-" * len(header))
     try:
-        for label, radius in (("stop-and-go", 0.0), ("G2 blended", arguments.radius)):
+        for label, radius, config in rows:
             result = plan(
                 path_request(PORTAL, radius, max_duration=arguments.budget, seed=1), config
             )
+            if result.message.startswith("stopped"):
+                label += ": stop"
             trajectory = result.trajectory
             measurement = trial(node, trajectory, f"blend_trial_{int(radius * 1e3)}")
             rms, worst = real_time_tracking(node, trajectory)

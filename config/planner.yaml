@@ -23,6 +23,7 @@
     sample_rate_hz: 100.0
     tool_offset: 0.05            # m from the Q axis to the tool point
     max_lateral_acceleration: 2.0  # m/s^2 of the tool in blended corners (liquid tilt ~ a/g)
+    blend_policy: objective  # objective: blend or stop, whichever the objective prefers; always: blend
     # The paper's RTPPSO settings (Wu et al. 2024, section 4.1).
     optimizer_particles: 7
     optimizer_iterations: 9

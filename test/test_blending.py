@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -199,7 +200,7 @@ def test_lateral_limit_slows_the_corners():
     peaks = gentle.fastest()
     duration = peaks.shortest_duration()
     assert peaks.at_duration(duration)[3] <= 0.2 * (1 + 1e-9)
-    config = cfg.build_config({"max_lateral_acceleration": 0.2})
+    config = cfg.build_config({"max_lateral_acceleration": 0.2, "blend_policy": "always"})
     result = plan(portal_request(0.03, max_duration=5.0, optimizer="none"), config)
     assert result.trajectory.peak_lateral_acceleration <= 0.2 / 1.005**2 * (1 + 1e-9)
 
@@ -264,11 +265,14 @@ def test_design_peaks_hold_both_sides_of_every_piece_join(poses, radii, step):
     assert np.all(peaks.jerk >= np.abs(dense_jerk).max(axis=0) / tau**3 * (1 - 5e-4))
 
 
-@pytest.mark.parametrize("index", [75207, 80892])
-def test_fuzz_cases_that_broke_the_jerk_limit_at_the_shortest_duration(index):
-    """Both re-plan at their shortest duration (bench/fuzz.py's check) and keep the jerk."""
+@pytest.mark.parametrize("index", [75207, 80892, 154, 569])
+def test_fuzz_cases_that_broke_a_limit(index):
+    """Each passes every fuzz check. 75207, 80892: the jerk at the shortest duration (stop-
+    and-go now fits 75207's budget, so its blended re-plan is covered by the test above).
+    154, 569: profile 'shaped' on stop-and-go paths, an internal error (no candidate kept
+    the limits at the shaped family's estimated shortest duration)."""
     outcome = fuzz.run_case(fuzz.make_case(6, index, fuzz.BLEND_MIX))
-    assert outcome.outcome == "infeasible"
+    assert outcome.outcome in ("planned", "infeasible")
     assert outcome.violations == {}
 
 
@@ -283,23 +287,82 @@ def test_optimisers_tune_the_blends():
 # -- the liquid: issue 9's objective and shaping on blended paths ----------------------------
 
 
+ALWAYS_BLEND = cfg.build_config({"blend_policy": "always"})
+
+
 def test_residual_objective_tunes_a_blended_path():
-    baseline = plan(
-        portal_request(0.03, max_duration=4.5, optimizer="none", objective="residual_vibration")
-    )
-    tuned = plan(portal_request(0.03, max_duration=4.5, seed=1, objective="residual_vibration"))
+    request = portal_request(0.03, max_duration=4.5, objective="residual_vibration")
+    baseline = plan(replace(request, optimizer="none"), ALWAYS_BLEND)
+    tuned = plan(replace(request, seed=1), ALWAYS_BLEND)
     assert tuned.fitness < baseline.fitness
+    assert "stopped" not in tuned.message
     _assert_within_limits(tuned)
 
 
-def test_shaped_blended_path_keeps_the_geometry_and_the_limits():
-    result = plan(portal_request(0.03, max_duration=4.5, seed=1, profile="shaped"))
-    assert result.duration <= 4.5
+def _deviation(result) -> float:
+    _, position, _, _, _ = _sampled(result)
+    return float(
+        polyline_deviation(KINEMATICS.joints_to_pose(position)[:, :3], PORTAL[:, :3]).max()
+    )
+
+
+def test_a_blend_radius_is_an_allowance_the_objective_decides():
+    """blend_policy 'objective': stop-and-go wins where it leaves less residual (shaped, the
+    liquid's objective); 'always' keeps the blend; the message says which and why."""
+    request = portal_request(0.03, max_duration=4.5, seed=1, objective="residual_vibration")
+    chosen = plan(request)
+    blended = plan(request, ALWAYS_BLEND)
+    stopped = plan(portal_request(0.0, max_duration=4.5, seed=1, objective="residual_vibration"))
+    assert chosen.message.startswith("stopped at every waypoint")
+    assert chosen.fitness == stopped.fitness < blended.fitness
+    assert _deviation(chosen) < 1e-9 < 1e-3 < _deviation(blended)
+
+
+def test_the_blend_stays_where_it_helps_the_objective():
+    request = portal_request(0.03, max_duration=3.0, seed=1, objective="peak_accel_normalized")
+    chosen = plan(request)
+    assert "stopped" not in chosen.message
+    assert chosen.fitness == plan(request, ALWAYS_BLEND).fitness
+    assert _deviation(chosen) > 1e-3
+
+
+def test_stop_and_go_where_only_it_fits_and_infeasible_names_the_shorter():
+    """Small radii are slower blended than stopped (the corner speed falls with the radius):
+    between the two shortest durations stop-and-go is planned; below both, INFEASIBLE
+    carries the shorter."""
+    radius = 0.005
+    with pytest.raises(Infeasible) as blended_error:
+        plan(portal_request(radius, max_duration=0.5), ALWAYS_BLEND)
+    with pytest.raises(Infeasible) as stopped_error:
+        plan(portal_request(0.0, max_duration=0.5))
+    blended_shortest = blended_error.value.shortest_duration
+    stopped_shortest = stopped_error.value.shortest_duration
+    assert stopped_shortest < blended_shortest
+    with pytest.raises(Infeasible) as either:
+        plan(portal_request(radius, max_duration=0.5))
+    assert either.value.shortest_duration == stopped_shortest
+    between = 0.5 * (stopped_shortest + blended_shortest)
+    result = plan(portal_request(radius, max_duration=between))
+    assert result.message.startswith("stopped at every waypoint: the blended path does not fit")
+    assert result.duration <= between
     _assert_within_limits(result)
-    _, position, velocity, acceleration, _ = _sampled(result)
+
+
+def test_profile_shaped_times_a_blend_by_its_design_and_says_so():
+    """Shaping lam(t) on a curve does not cancel the slosh: a blended path under profile
+    'shaped' is the blend design's plan (the same as 'scurve'), stays within the radius and
+    the limits, and the message says why."""
+    request = portal_request(0.03, max_duration=4.5, seed=1, objective="residual_vibration")
+    shaped = plan(replace(request, profile="shaped"), ALWAYS_BLEND)
+    design = plan(replace(request, profile="scurve"), ALWAYS_BLEND)
+    assert shaped.message.startswith("the blended path is timed by its blend design")
+    assert shaped.profile == "scurve" and shaped.fitness == design.fitness
+    assert shaped.duration <= 4.5
+    _assert_within_limits(shaped)
+    _, position, velocity, acceleration, _ = _sampled(shaped)
     np.testing.assert_allclose(position[-1], KINEMATICS.pose_to_joints(PORTAL[-1]), atol=1e-12)
     assert np.abs(velocity[-1]).max() == 0.0 and np.abs(acceleration[-1]).max() == 0.0
-    tool = result.trajectory.tool_pose_at(np.linspace(0, result.duration, 4001))
+    tool = shaped.trajectory.tool_pose_at(np.linspace(0, shaped.duration, 4001))
     deviation = polyline_deviation(tool[:, :3], PORTAL[:, :3])
     assert 1e-3 < deviation.max() <= 0.03  # blended, within the radius
     near = np.min(np.linalg.norm(tool[:, None, :3] - PORTAL[None, 1:3, :3], axis=2), axis=1)
@@ -308,5 +371,6 @@ def test_shaped_blended_path_keeps_the_geometry_and_the_limits():
 
 def test_shaped_blended_path_too_short_names_its_shortest_duration():
     with pytest.raises(Infeasible) as error:
-        plan(portal_request(0.03, max_duration=1.0, profile="shaped"))
+        plan(portal_request(0.03, max_duration=1.0, profile="shaped"), ALWAYS_BLEND)
     assert error.value.shortest_duration > 1.0
+    assert plan(portal_request(0.03, max_duration=error.value.shortest_duration * (1 + 1e-6)))
