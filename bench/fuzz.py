@@ -33,7 +33,8 @@ Checks on every planned result (trajectory evaluated at 1 kHz plus its exact end
 Blended paths (issue 13; kind ``blended``: 2-4 line segments, sometimes collinear or with an
 arc stopped at both ends, a blend radius per inner waypoint drawn up to what its segments
 allow, sometimes one value for all, sometimes a radius that breaks a rule; default or a
-tight ``max_lateral_acceleration``) get the checks above plus:
+tight ``max_lateral_acceleration``; every fifth with profile ``shaped``; every fourth with
+``blend_policy: objective``, the others ``always``) get the checks above plus:
 
 - ``blend_deviation``: every 1 kHz tool point (forward kinematics of the joints) is on the
   polyline (1e-9 m) or within its corner's radius of the corner (the blend sphere);
@@ -160,6 +161,7 @@ class Case:
     box: str  # "in", "out" or "edge" (oracle undecided)
     radii_valid: bool = True  # blended: do the radii keep every rule?
     lateral_limit: float = 0.0  # blended: max_lateral_acceleration (0 = the config's)
+    blend_policy: str = "always"  # blended: the config's blend_policy
 
 
 @dataclass
@@ -442,9 +444,16 @@ def _blended_case(
         optimizer=optimizer,
         objective=objective,
         seed=planner_seed,
+        # Every fifth case the shipped liquid profile (its lambda(t)-timed blends), drawn
+        # from the index so that the other cases' random streams stay as they were.
+        profile="shaped" if index % 5 == 4 else "",
     )
     box = _blended_box(kinds, points, np.asarray(radii), _vias_in_order(kinds, vias))
-    return Case(seed, index, "blended", request, budget, box, valid, lateral)
+    # Every fourth case the shipped blend_policy 'objective' (blended or stop-and-go,
+    # whichever the objective prefers or fits); the rest blend wherever a radius is given,
+    # so that the blended plans themselves are checked.
+    policy = "objective" if index % 4 == 3 else "always"
+    return Case(seed, index, "blended", request, budget, box, valid, lateral, policy)
 
 
 def _blended_box(
@@ -742,6 +751,8 @@ def run_case(case: Case) -> Outcome:
     config = CONFIGS[case.budget]
     if case.lateral_limit > 0.0:
         config = LATERAL_CONFIGS[(case.budget, case.lateral_limit)]
+    if case.kind == "blended":
+        config = replace(config, blend_policy=case.blend_policy)
     request = case.request
     try:
         result = plan(request, config)
@@ -913,7 +924,10 @@ def replay(seed: int, index: int, mix: dict[str, float] | None = None) -> int:
         f"{case.budget[2]}, 'optimizer_seed_baseline': {case.budget[2]}}})"
     )
     if case.kind == "blended":
-        print(f"radii valid: {case.radii_valid}, max_lateral_acceleration: {case.lateral_limit}")
+        print(
+            f"radii valid: {case.radii_valid}, max_lateral_acceleration: {case.lateral_limit}, "
+            f"blend_policy: {case.blend_policy}"
+        )
     print(f"request: {case.request!r}")
     outcome = run_case(case)
     print(f"outcome: {outcome.outcome}")
