@@ -274,8 +274,11 @@ class SharedShapeTrajectory:
 
     @property
     def peak_jerk(self) -> FloatArray:
+        # An axis that does not move has no jerk, even where the unit profile's is infinite.
+        peak = np.zeros_like(self.distance)
         moving = self.distance != 0.0
-        return np.where(moving, np.abs(self.distance) * self.unit.peak_jerk, 0.0)
+        peak[moving] = np.abs(self.distance[moving]) * self.unit.peak_jerk
+        return peak
 
     def at_time(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         lam, lam_dot, lam_ddot = self.unit.at_time(t)

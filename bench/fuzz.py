@@ -2,6 +2,8 @@
 
     python bench/fuzz.py --cases 1000000 [--workers 2] [--seed 6] [--time-limit S]
     python bench/fuzz.py --seed 6 --case 1234        # replay one case, print its request
+    python bench/fuzz.py --blended ...               # blended paths only (issue 13)
+    python bench/fuzz.py --shaped ...                # every case with profile 'shaped'
 
 One generator (:func:`make_case`) and one checker (:func:`run_case`) serve both this bench and
 ``test/test_fuzz.py``, which loads this file by path (``bench/`` is not a package). Case ``i``
@@ -277,8 +279,20 @@ def _tool_pose(rng: np.random.Generator) -> FloatArray:
     return _point_in_box(rng, LOW, HIGH)
 
 
-def make_case(seed: int, index: int, mix: dict[str, float] | None = None) -> Case:
-    """Case ``index`` of run ``seed``: depends on these two numbers (and the mix) only."""
+def make_case(
+    seed: int, index: int, mix: dict[str, float] | None = None, profile: str = ""
+) -> Case:
+    """Case ``index`` of run ``seed``: depends on these two numbers (and the mix) only.
+    ``profile`` (``--shaped``: 'shaped', the shipped liquid default) replaces the profile of
+    every joint, line, arc and path case; everything else about the case is unchanged."""
+    case = _make_case(seed, index, mix)
+    if not profile or case.kind == "blended":
+        return case
+    kind = f"joint/{profile}" if case.kind.startswith("joint/") else case.kind
+    return replace(case, kind=kind, request=replace(case.request, profile=profile))
+
+
+def _make_case(seed: int, index: int, mix: dict[str, float] | None) -> Case:
     rng = np.random.default_rng([seed, index])
     kind = _kind_of(float(rng.random()), mix or DEFAULT_MIX)
     budget = BUDGETS[int(rng.integers(len(BUDGETS)))]
@@ -858,20 +872,23 @@ class Tally:
             mine.extend(examples[: max(0, keep - len(mine))])
 
 
-def run_cases(seed: int, indices: Iterable[int], mix: dict[str, float] | None = None) -> Tally:
+def run_cases(
+    seed: int, indices: Iterable[int], mix: dict[str, float] | None = None, profile: str = ""
+) -> Tally:
     tally = Tally()
     for index in indices:
-        tally.add(run_case(make_case(seed, index, mix)))
+        tally.add(run_case(make_case(seed, index, mix, profile)))
     return tally
 
 
-#: The mix the workers of this run use (set by main before it forks them).
+#: The mix and profile override the workers of this run use (set by main before it forks).
 _RUN_MIX: dict[str, float] = DEFAULT_MIX
+_RUN_PROFILE = ""
 
 
 def _chunk_worker(arguments: tuple[int, int, int]) -> Tally:
     seed, first, stop = arguments
-    return run_cases(seed, range(first, stop), _RUN_MIX)
+    return run_cases(seed, range(first, stop), _RUN_MIX, _RUN_PROFILE)
 
 
 def _chunks(seed: int, cases: int, size: int, start: int = 0) -> Iterator[tuple[int, int, int]]:
@@ -910,13 +927,15 @@ def report(tally: Tally, elapsed: float, requested: int, workers: int) -> str:
     for check, examples in tally.examples.items():
         for seed, index, detail in examples:
             lines.append(f"  {check}: seed {seed} case {index}: {detail}")
-            blended = " --blended" if "[blended]" in check else ""
-            lines.append(f"    replay: python bench/fuzz.py --seed {seed} --case {index}{blended}")
+            flags = (" --blended" if "[blended]" in check else "") + (
+                " --shaped" if _RUN_PROFILE == "shaped" else ""
+            )
+            lines.append(f"    replay: python bench/fuzz.py --seed {seed} --case {index}{flags}")
     return "\n".join(lines)
 
 
-def replay(seed: int, index: int, mix: dict[str, float] | None = None) -> int:
-    case = make_case(seed, index, mix)
+def replay(seed: int, index: int, mix: dict[str, float] | None = None, profile: str = "") -> int:
+    case = make_case(seed, index, mix, profile)
     print(f"kind {case.kind}, budget {case.budget}, box oracle: {case.box}")
     print(
         f"config: build_config({{'optimizer_particles': {case.budget[0]}, "
@@ -955,15 +974,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=0,
         help="first case index (split one long run over several processes or machines)",
     )
+    parser.add_argument(
+        "--shaped",
+        action="store_true",
+        help="profile 'shaped' (the shipped default) on every joint, line, arc and path case",
+    )
     arguments = parser.parse_args(argv)
-    global _RUN_MIX
+    global _RUN_MIX, _RUN_PROFILE
     _RUN_MIX = BLEND_MIX if arguments.blended else DEFAULT_MIX
+    _RUN_PROFILE = "shaped" if arguments.shaped else ""
     if arguments.case is not None:
-        return replay(arguments.seed, arguments.case, _RUN_MIX)
+        return replay(arguments.seed, arguments.case, _RUN_MIX, _RUN_PROFILE)
 
     print(
         f"fuzz: seed {arguments.seed}, cases {arguments.start} .. "
-        f"{arguments.start + arguments.cases - 1}, mix {_RUN_MIX}, budgets {BUDGETS}",
+        f"{arguments.start + arguments.cases - 1}, mix {_RUN_MIX}, budgets {BUDGETS}"
+        + (f", every profile '{_RUN_PROFILE}'" if _RUN_PROFILE else ""),
         flush=True,
     )
     began = time.perf_counter()
