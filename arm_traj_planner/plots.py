@@ -393,7 +393,7 @@ def plot_boxes(
     ax = figure.subplots()
     values = [np.asarray(v, dtype=float) for _, v in groups]
     positions = np.arange(len(groups), 0, -1)
-    ax.boxplot(values, positions=positions, vert=False, widths=0.6, showfliers=False)
+    ax.boxplot(values, positions=positions, orientation="horizontal", widths=0.6, showfliers=False)
     for position, data in zip(positions, values, strict=True):
         jitter = np.linspace(-0.15, 0.15, data.size) if data.size > 1 else np.zeros(1)
         ax.scatter(data, position + jitter, s=10, color="tab:blue", alpha=0.6, zorder=3)

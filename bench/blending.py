@@ -532,17 +532,17 @@ def main(argv: list[str] | None = None) -> int:
             ("dflt weighted", {}),
             ("dflt residual", {"objective": "residual_vibration"}),
         ):
-            result = plan(
+            chosen = plan(
                 path_request(
                     PORTAL, arguments.radius, max_duration=shaped_budget, seed=1, **fields
                 ),
                 default,
             )
-            choice = "stop-and-go" if result.message.startswith("stopped") else "blended"
+            choice = "stop-and-go" if chosen.message.startswith("stopped") else "blended"
             kinematics = GantryKinematics(default.tool_offset)
             shortest = shortest_planned(PORTAL, arguments.radius, default, **fields)
             shaped_rows.append(
-                row_from_trajectory(f"{label}: {choice}", shortest, result.trajectory, kinematics)
+                row_from_trajectory(f"{label}: {choice}", shortest, chosen.trajectory, kinematics)
             )
         print(f"\nwith issue 9's liquid-aware planning, at {shaped_budget:g} s (shaped needs more")
         print("than 3 s here: its shaper adds about 0.5 s per stop-and-go segment; blends are not")

@@ -78,39 +78,45 @@ def main(argv: list[str] | None = None) -> int:
     spin.start()
     print(f"machine: {os.cpu_count()} CPUs, ROS_DOMAIN_ID {os.environ.get('ROS_DOMAIN_ID')}")
     # Issue 3's S-curve planner, as bench/blending.py, blending wherever a radius is given;
-    # --liquid: the shipped default (shaped, weighted) at --budget, blended and stopped.
+    # --liquid: the shipped default (shaped, weighted; and with residual_vibration) at --budget,
+    # stopping, blending (blend_policy 'always') and choosing ('objective', the default).
     paper = replace(cfg.paper_config(), blend_policy="always")
     shipped = cfg.PlannerConfig()
-    rows: tuple[tuple[str, float, cfg.PlannerConfig], ...] = (
-        ("stop-and-go", 0.0, paper),
-        ("G2 blended", arguments.radius, paper),
+    rows: tuple[tuple[str, float, cfg.PlannerConfig, str], ...] = (
+        ("stop-and-go", 0.0, paper, ""),
+        ("G2 blended", arguments.radius, paper, ""),
     )
     if arguments.liquid:
+        always = replace(shipped, blend_policy="always")
         rows = (
-            ("shaped stop", 0.0, shipped),
-            ("shaped blend", arguments.radius, replace(shipped, blend_policy="always")),
-            ("dflt choice", arguments.radius, shipped),
+            ("dflt stop", 0.0, shipped, ""),
+            ("dflt blend", arguments.radius, always, ""),
+            ("dflt choice", arguments.radius, shipped, ""),
+            ("resid. stop", 0.0, shipped, "residual_vibration"),
+            ("resid. blend", arguments.radius, always, "residual_vibration"),
+            ("resid. choice", arguments.radius, shipped, "residual_vibration"),
         )
     header = (
-        f"{'row':<14}{'residual mm':>12}{'trial RMS err':>15}{'paced RMS err':>15}"
+        f"{'row':<24}{'residual mm':>12}{'trial RMS err':>15}{'paced RMS err':>15}"
         f"{'paced max err':>15}  measured peak |a| x/y/z/q (planned)"
     )
     print(header)
     print("-" * len(header))
     try:
-        for label, radius, config in rows:
-            result = plan(
-                path_request(PORTAL, radius, max_duration=arguments.budget, seed=1), config
-            )
+        for label, radius, config, objective in rows:
+            request = path_request(PORTAL, radius, max_duration=arguments.budget, seed=1)
+            if objective:
+                request = replace(request, objective=objective)
+            result = plan(request, config)
             if result.message.startswith("stopped"):
-                label += ": stop"
+                label += ": stopped"
             trajectory = result.trajectory
             measurement = trial(node, trajectory, f"blend_trial_{int(radius * 1e3)}")
             rms, worst = real_time_tracking(node, trajectory)
             peaks = "/".join(f"{v:.3g}" for v in measurement.peak_acceleration)
             planned = "/".join(f"{v:.3g}" for v in np.asarray(trajectory.peak_acceleration))
             print(
-                f"{label:<14}{1e3 * measurement.residual_vibration:>12.4f}"
+                f"{label:<24}{1e3 * measurement.residual_vibration:>12.3g}"
                 f"{1e3 * measurement.tracking_error:>15.4f}{1e3 * rms:>15.4f}"
                 f"{1e3 * worst:>15.4f}  {peaks} ({planned})"
             )
