@@ -224,10 +224,10 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec(
         "blend_policy",
         "objective",
-        "What a blend radius > 0 means (fitness model): 'objective' (an allowance, as Pilz's: "
-        "the path is planned blended and stopping at every waypoint, and the objective's "
-        "lower fitness wins; stop-and-go also when only it fits max_duration) or 'always' "
-        "(blend wherever a radius is given).",
+        "What a blend radius > 0 means (fitness model): 'objective' (an allowance, the sphere "
+        "the tool may leave the polyline in: the path is planned blended and stopping at "
+        "every waypoint, and the objective's lower fitness wins; stop-and-go also when only "
+        "it fits max_duration) or 'always' (blend wherever a radius is given).",
         choices=BLEND_POLICIES,
     ),
     ParameterSpec(

@@ -678,12 +678,14 @@ def _blended_or_stopped(
     callback: Callable[[Progress], None] | None,
     on_stop: str,
 ) -> PlanResult:
-    """A blend radius is an allowance (Pilz's blend_radius likewise), not an order: the
-    tool may also stay on the polyline, stopping at the waypoints. Both are planned and the
-    lower fitness of the request's objective wins, so a blend is taken where it helps the
-    objective and stop-and-go where it does not. Stop-and-go is the only way to cancel the
-    liquid at a corner whose radius is below about v L (the corner speed times the shaper's
-    length), and it can be shorter at small radii. Also, when the blended path cannot fit
+    """A blend radius is an allowance (the sphere the tool may leave the polyline in, as
+    Pilz's blend sphere; Pilz itself always blends), not an order: the tool may also stay
+    on the polyline, stopping at the waypoints. Both are planned and the lower fitness of
+    the request's objective wins, so a blend is taken where it helps the objective and
+    stop-and-go where it does not. For the liquid, stop-and-go with shaping wins on our
+    measurements (blends are not shaped; by our estimate cancelling the slosh in a corner
+    needs a corner about v L long, L the shaper's length), and it can be shorter at small
+    radii. Also, when the blended path cannot fit
     in max_duration but stop-and-go can, stop-and-go is planned; INFEASIBLE carries the
     shorter of the two shortest durations. Only for ``fitness: model``: with ``sim``,
     planning twice would double the trials on the arm."""
