@@ -423,13 +423,11 @@ class SegmentPlanner:
     _fastest: ShapePeaks | None = field(init=False, repr=False, default=None)
     _lambda_limits: AxisLimits | None = field(init=False, repr=False, default=None)
     _table_with_steps: FloatArray = field(init=False, repr=False)
-    _table_size: int = field(init=False, repr=False, default=LAMBDA_TABLE_SIZE)
 
     def __post_init__(self) -> None:
         self._v_max, self._a_max, self._j_max = _limit_arrays(self.limits)
-        self._table_size = LAMBDA_TABLE_SIZE
         _, g1, g2, g3 = self.segment.joint_lambda_derivatives(
-            self.kinematics, np.linspace(0.0, 1.0, self._table_size)
+            self.kinematics, np.linspace(0.0, 1.0, LAMBDA_TABLE_SIZE)
         )
         table = np.concatenate([g1, g2, g3], axis=1)
         steps = np.diff(table, axis=0)
@@ -508,8 +506,8 @@ class SegmentPlanner:
         """|joint v|, |a|, |j| at times ``t``: (N, 12), columns v0..v3, a0..a3, j0..j3."""
         lam, lam_dot, lam_ddot = profile.at_time(t)
         lam_dddot = profile.jerk_at(t)
-        position = np.clip(lam, 0.0, 1.0) * (self._table_size - 1)
-        row = np.minimum(position.astype(np.intp), self._table_size - 2)
+        position = np.clip(lam, 0.0, 1.0) * (LAMBDA_TABLE_SIZE - 1)
+        row = np.minimum(position.astype(np.intp), LAMBDA_TABLE_SIZE - 2)
         weight = position - row
         # One gather of [g1 g2 g3 | their steps to the next row], then linear interpolation.
         gathered = self._table_with_steps[row]

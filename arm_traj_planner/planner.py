@@ -709,11 +709,7 @@ def _blended_or_stopped(
             f"stopped at every waypoint: the blended path does not fit ({blended_error}); "
             "stop-and-go does"
         )
-        return replace(
-            stopped,
-            message="; ".join(text for text in (note, stopped.message) if text),
-            planning_time=time.perf_counter() - began,
-        )
+        return _with_note(stopped, note, began)
     if blended.cancelled:
         return blended
     try:
@@ -726,9 +722,15 @@ def _blended_or_stopped(
         f"stopped at every waypoint: fitness {stopped.fitness:.6g} ({stopped.objective}) "
         f"against {blended.fitness:.6g} blended"
     )
+    return _with_note(stopped, note, began)
+
+
+def _with_note(result: PlanResult, note: str, began: float) -> PlanResult:
+    """``result`` with ``note`` before its message and the planning time since ``began``
+    (perf_counter, s): a plan that stands in for the one requested says why."""
     return replace(
-        stopped,
-        message="; ".join(text for text in (note, stopped.message) if text),
+        result,
+        message="; ".join(text for text in (note, result.message) if text),
         planning_time=time.perf_counter() - began,
     )
 
@@ -873,11 +875,7 @@ def _plan_resolved(
                 "planned as profile 'scurve': no shaped plan of this path kept the limits "
                 f"in {resolved.max_duration:.6g} s (the default profile 'shaped' did not fit)"
             )
-            return replace(
-                plain,
-                message="; ".join(text for text in (note, plain.message) if text),
-                planning_time=time.perf_counter() - began,
-            )
+            return _with_note(plain, note, began)
         shortest = _shaped_path_shortest(resolved, config, axis_limits)
         raise Infeasible(
             f"max_duration {resolved.max_duration:.6g} s is too short for this shaped path: no "

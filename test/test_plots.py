@@ -54,18 +54,21 @@ def synthetic_recording(result, tool_offset: float) -> Recording:
     )
 
 
+def _least_peak_scurve():
+    """The default move as the paper's closed form: S-curve at least normalised peak |a|."""
+    request = PlanRequest(
+        start=START,
+        goal=GOAL,
+        optimizer="analytic",
+        profile="scurve",
+        objective="peak_accel_normalized",
+    )
+    return plan(request, CONFIG)
+
+
 @pytest.mark.slow  # renders figures: seconds each
 def test_profiles_with_a_measured_run_and_the_imu_against_the_plan(tmp_path):
-    result = plan(
-        PlanRequest(
-            start=START,
-            goal=GOAL,
-            optimizer="analytic",
-            profile="scurve",
-            objective="peak_accel_normalized",
-        ),
-        CONFIG,
-    )
+    result = _least_peak_scurve()
     signals = plots.signals_from_trajectory(result.trajectory)
     limits = (CONFIG.max_velocity, CONFIG.max_acceleration, CONFIG.max_jerk)
     recording = synthetic_recording(result, CONFIG.tool_offset)
@@ -88,16 +91,7 @@ def test_profiles_with_a_measured_run_and_the_imu_against_the_plan(tmp_path):
 
 
 def test_tool_acceleration_off_the_q_axis_is_the_second_derivative_of_the_tool_path():
-    result = plan(
-        PlanRequest(
-            start=START,
-            goal=GOAL,
-            optimizer="analytic",
-            profile="scurve",
-            objective="peak_accel_normalized",
-        ),
-        CONFIG,
-    )
+    result = _least_peak_scurve()
     signals = plots.signals_from_trajectory(result.trajectory, rate_hz=2000.0)
     from arm_traj_planner.kinematics import GantryKinematics
 
